@@ -1,0 +1,1 @@
+//! End-to-end tests across oac crates live in `tests/`.

@@ -1,0 +1,103 @@
+//! `cargo xtask`: oac's task runner (matklad's xtask pattern).
+//!
+//! - `cargo xtask gen [NAME|all] [--seed N]` writes datasets deterministically into
+//!   `datasets/generated/<name>/`, each with a `manifest.json`.
+//! - `cargo xtask eval [PAPER|all] [--quick] [--check] [--seed N]` runs the papers'
+//!   evaluation protocols, prints each table beside the paper's numbers, writes
+//!   `docs/results/<paper>[.quick].{md,json}`, and with `--check` fails when a metric
+//!   is worse than the committed baseline of the same mode beyond its tolerance.
+//!
+//! Orchestration only: the algorithms and protocols live in the crates.
+
+mod gen;
+mod registry;
+mod report;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "oac task runner: datasets and paper evaluations")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate datasets into datasets/generated/.
+    Gen {
+        /// Dataset name, or `all`.
+        #[arg(default_value = "all")]
+        name: String,
+        /// Base seed (each dataset documents how it derives its train/test seeds).
+        #[arg(long, default_value_t = registry::DEFAULT_SEED)]
+        seed: u64,
+    },
+    /// Run paper evaluations and write docs/results/.
+    Eval {
+        /// Paper id (e.g. `01`, `01-ude2007`, or the crate name), or `all`.
+        #[arg(default_value = "all")]
+        paper: String,
+        /// Small sizes for CI; compared with the `.quick.json` baselines.
+        #[arg(long)]
+        quick: bool,
+        /// Fail when a metric is worse than the committed baseline beyond its tolerance.
+        #[arg(long)]
+        check: bool,
+        /// Base seed of the evaluation.
+        #[arg(long, default_value_t = registry::DEFAULT_SEED)]
+        seed: u64,
+    },
+    /// List the papers and datasets and whether they are implemented.
+    List,
+}
+
+/// The workspace root (the parent of this crate's directory).
+fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let root = workspace_root();
+    match cli.command {
+        Command::Gen { name, seed } => {
+            let out = root.join("datasets").join("generated");
+            let selected = registry::select_datasets(&name)?;
+            gen::run(&selected, &out, seed)
+        }
+        Command::Eval {
+            paper,
+            quick,
+            check,
+            seed,
+        } => {
+            let selected = registry::select_papers(&paper)?;
+            let results = root.join("docs").join("results");
+            let ctx = registry::EvalContext {
+                root: root.clone(),
+                quick,
+                seed,
+                git_commit: report::git_commit(&root),
+            };
+            let outcome = report::run_evals(&selected, &ctx, &results, check)
+                .context("evaluation failed")?;
+            if outcome.regressions > 0 {
+                bail!(
+                    "{} metric(s) worse than the committed baseline (see above)",
+                    outcome.regressions
+                );
+            }
+            Ok(())
+        }
+        Command::List => {
+            registry::print_list();
+            Ok(())
+        }
+    }
+}

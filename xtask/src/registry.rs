@@ -1,0 +1,223 @@
+//! The registries of papers (evaluations) and datasets (generators).
+//!
+//! A method crate that implements its paper adds its protocol here: an
+//! [`EvalFn`] that returns a [`Report`], and the generators its datasets need.
+
+use crate::report::Report;
+use anyhow::{bail, Result};
+use std::path::{Path, PathBuf};
+
+/// Default base seed of `gen` and `eval`.
+pub const DEFAULT_SEED: u64 = 2008;
+
+/// What an evaluation is given.
+#[derive(Debug, Clone)]
+pub struct EvalContext {
+    /// Workspace root.
+    pub root: PathBuf,
+    /// Small sizes (CI) instead of the paper's.
+    pub quick: bool,
+    /// Base seed.
+    pub seed: u64,
+    /// Commit being evaluated (recorded in the report).
+    pub git_commit: String,
+}
+
+/// An evaluation protocol: runs a paper's experiments and returns its report.
+pub type EvalFn = fn(&EvalContext) -> Result<Report>;
+
+/// A dataset generator: writes its files into the given directory and returns the
+/// parameters to record in the manifest.
+pub type GenFn = fn(dir: &Path, seed: u64) -> Result<serde_json::Value>;
+
+/// One of the report's papers.
+pub struct Paper {
+    /// Short id, the file stem of `docs/results/` (`01-ude2007`).
+    pub id: &'static str,
+    /// Paper title and venue.
+    pub title: &'static str,
+    /// The crate implementing it.
+    pub krate: &'static str,
+    /// The issue that implements it.
+    pub issue: u32,
+    /// Its protocol, once implemented.
+    pub eval: Option<EvalFn>,
+}
+
+/// A dataset `cargo xtask gen` can write.
+pub struct Dataset {
+    /// Directory name under `datasets/generated/`.
+    pub name: &'static str,
+    /// What it holds.
+    pub description: &'static str,
+    /// The issue that implements its generator.
+    pub issue: u32,
+    /// The generator, once implemented.
+    pub generate: Option<GenFn>,
+}
+
+/// Every paper of the report, in the report's order.
+pub const PAPERS: &[Paper] = &[
+    Paper {
+        id: "01-ude2007",
+        title: "Ude et al., Synthesizing goal-directed actions from a library of example movements (Humanoids 2007)",
+        krate: "splines-lwr",
+        issue: 4,
+        eval: None,
+    },
+    Paper {
+        id: "02-herzog2008",
+        title: "Herzog, Krüger, Grest, Parametric HMMs for recognition and synthesis of movements (tech. report 2008)",
+        krate: "phmm",
+        issue: 5,
+        eval: None,
+    },
+    Paper {
+        id: "03-herzog2007",
+        title: "Herzog, Krüger, Grest, Exemplar-based parametric HMMs (VMV 2007)",
+        krate: "phmm",
+        issue: 5,
+        eval: None,
+    },
+    Paper {
+        id: "04-azad2007",
+        title: "Azad et al., Stereo-based markerless human motion capture for humanoid robot systems (ICRA 2007)",
+        krate: "mocap-pf",
+        issue: 8,
+        eval: None,
+    },
+    Paper {
+        id: "05-grest2007",
+        title: "Grest & Krüger, Gradient-enhanced particle filter for vision-based motion capture (2007)",
+        krate: "gepf",
+        issue: 9,
+        eval: None,
+    },
+    Paper {
+        id: "06-romero2008",
+        title: "Romero, Kragic, Kyrki, Argyros, DTW for binocular hand tracking and reconstruction (ICRA 2008)",
+        krate: "contour-dtw",
+        issue: 7,
+        eval: None,
+    },
+    Paper {
+        id: "07-martinez2008",
+        title: "Martínez & Kragic, Modeling and recognition of actions through motor primitives (ICRA 2008)",
+        krate: "primitives-crf",
+        issue: 6,
+        eval: None,
+    },
+];
+
+/// Every dataset `gen` knows.
+pub const DATASETS: &[Dataset] = &[
+    Dataset {
+        name: "throwing",
+        description: "ball-throwing example movements and goals (paper 01)",
+        issue: 4,
+        generate: None,
+    },
+    Dataset {
+        name: "pointing",
+        description: "pointing and grasping arm movements parameterised by table positions (papers 02, 03)",
+        issue: 5,
+        generate: None,
+    },
+    Dataset {
+        name: "primitives",
+        description: "magnetic hand-sensor sequences of manipulation actions with primitive labels (paper 07)",
+        issue: 6,
+        generate: None,
+    },
+    Dataset {
+        name: "hand-contours",
+        description: "stereo hand-contour sequences with ground-truth correspondences (paper 06)",
+        issue: 7,
+        generate: None,
+    },
+    Dataset {
+        name: "stereo-upper-body",
+        description: "rendered stereo sequences of upper-body motion with ground truth (paper 04)",
+        issue: 8,
+        generate: None,
+    },
+    Dataset {
+        name: "depth-body",
+        description: "synthetic depth sequences of articulated motion with ground truth (paper 05)",
+        issue: 9,
+        generate: None,
+    },
+];
+
+/// Papers matching `sel`: `all`, a full id, its two-digit number, or a crate name.
+pub fn select_papers(sel: &str) -> Result<Vec<&'static Paper>> {
+    select(PAPERS, sel, |p| {
+        sel == p.id || sel == p.krate || p.id.split('-').next() == Some(sel)
+    })
+}
+
+/// Datasets matching `sel`: `all` or a name.
+pub fn select_datasets(sel: &str) -> Result<Vec<&'static Dataset>> {
+    select(DATASETS, sel, |d| sel == d.name)
+}
+
+fn select<T>(all: &'static [T], sel: &str, pred: impl Fn(&T) -> bool) -> Result<Vec<&'static T>> {
+    if sel == "all" {
+        return Ok(all.iter().collect());
+    }
+    let found: Vec<_> = all.iter().filter(|x| pred(x)).collect();
+    if found.is_empty() {
+        bail!("unknown name {sel:?}; `cargo xtask list` shows the papers and datasets");
+    }
+    Ok(found)
+}
+
+/// Prints both registries with their status.
+pub fn print_list() {
+    println!("papers (cargo xtask eval <id>):");
+    for p in PAPERS {
+        let status = if p.eval.is_some() {
+            "implemented".to_string()
+        } else {
+            format!("not implemented yet (issue #{})", p.issue)
+        };
+        println!("  {:<18} {:<15} {status}\n      {}", p.id, p.krate, p.title);
+    }
+    println!("datasets (cargo xtask gen <name>):");
+    for d in DATASETS {
+        let status = if d.generate.is_some() {
+            "implemented".to_string()
+        } else {
+            format!("not implemented yet (issue #{})", d.issue)
+        };
+        println!("  {:<18} {status}\n      {}", d.name, d.description);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn selection_by_id_number_and_crate() {
+        assert_eq!(select_papers("all").unwrap().len(), PAPERS.len());
+        assert_eq!(select_papers("01").unwrap()[0].id, "01-ude2007");
+        assert_eq!(select_papers("06-romero2008").unwrap()[0].krate, "contour-dtw");
+        assert_eq!(select_papers("phmm").unwrap().len(), 2);
+        assert!(select_papers("99").is_err());
+        assert!(select_datasets("nope").is_err());
+    }
+
+    #[test]
+    fn ids_are_unique_and_file_safe() {
+        let mut ids: Vec<_> = PAPERS.iter().map(|p| p.id).collect();
+        ids.extend(DATASETS.iter().map(|d| d.name));
+        let n = ids.len();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), n);
+        assert!(ids
+            .iter()
+            .all(|s| s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')));
+    }
+}
