@@ -61,7 +61,9 @@ fn dependencies_point_down_only() {
     for path in manifests {
         let text = std::fs::read_to_string(&path).unwrap();
         let name = package_name(&text);
-        let own = layer(&name).unwrap_or_else(|| panic!("{name} has no layer: add it here and to docs/architecture.md"));
+        let own = layer(&name).unwrap_or_else(|| {
+            panic!("{name} has no layer: add it here and to docs/architecture.md")
+        });
         for (section, dep) in workspace_deps(&text) {
             let dep_layer = layer(&dep).unwrap();
             assert!(

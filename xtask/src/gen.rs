@@ -60,7 +60,8 @@ pub fn hash_files(dir: &Path) -> Result<BTreeMap<String, String>> {
                 if rel == "manifest.json" {
                     continue;
                 }
-                let bytes = std::fs::read(&p).with_context(|| format!("reading {}", p.display()))?;
+                let bytes =
+                    std::fs::read(&p).with_context(|| format!("reading {}", p.display()))?;
                 out.insert(rel, format!("{:016x}", fnv1a64(&bytes)));
             }
         }

@@ -9,16 +9,16 @@
 //!
 //! Orchestration only: the algorithms and protocols live in the crates.
 
-mod gen;
-mod registry;
-mod report;
-
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use xtask::{gen, registry, report};
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "oac task runner: datasets and paper evaluations")]
+#[command(
+    name = "cargo xtask",
+    about = "oac task runner: datasets and paper evaluations"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -85,8 +85,8 @@ fn main() -> Result<()> {
                 seed,
                 git_commit: report::git_commit(&root),
             };
-            let outcome = report::run_evals(&selected, &ctx, &results, check)
-                .context("evaluation failed")?;
+            let outcome =
+                report::run_evals(&selected, &ctx, &results, check).context("evaluation failed")?;
             if outcome.regressions > 0 {
                 bail!(
                     "{} metric(s) worse than the committed baseline (see above)",

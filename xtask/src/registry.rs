@@ -202,7 +202,10 @@ mod tests {
     fn selection_by_id_number_and_crate() {
         assert_eq!(select_papers("all").unwrap().len(), PAPERS.len());
         assert_eq!(select_papers("01").unwrap()[0].id, "01-ude2007");
-        assert_eq!(select_papers("06-romero2008").unwrap()[0].krate, "contour-dtw");
+        assert_eq!(
+            select_papers("06-romero2008").unwrap()[0].krate,
+            "contour-dtw"
+        );
         assert_eq!(select_papers("phmm").unwrap().len(), 2);
         assert!(select_papers("99").is_err());
         assert!(select_datasets("nope").is_err());

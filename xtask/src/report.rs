@@ -292,7 +292,10 @@ pub fn run_evals(
                 println!("REGRESSION {} / {}: {}", p.id, r.metric, r.message);
             }
             if regs.is_empty() {
-                println!("check {}: all metrics within tolerance of the baseline", p.id);
+                println!(
+                    "check {}: all metrics within tolerance of the baseline",
+                    p.id
+                );
             }
             outcome.regressions += regs.len();
             // The committed baseline stays as it is; write this run beside it.
@@ -432,7 +435,10 @@ mod tests {
 
     #[test]
     fn cells_show_paper_ours_delta() {
-        assert_eq!(Table::cell(&metric(1.25, Better::Lower, 0.1), 2), "1.00 | 1.25 | +0.25");
+        assert_eq!(
+            Table::cell(&metric(1.25, Better::Lower, 0.1), 2),
+            "1.00 | 1.25 | +0.25"
+        );
         let mut m = metric(2.0, Better::Lower, 0.1);
         m.paper = None;
         assert_eq!(Table::cell(&m, 1), "— | 2.0 | —");

@@ -4,7 +4,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector, Isometry3, Point2, Point3, Translation3, UnitQuaternion};
-use oac_core::{rng_from_seed, Camera, Dtw, Gaussian, Intrinsics, StepPattern, StereoRig, Trajectory};
+use oac_core::{
+    rng_from_seed, Camera, Dtw, Gaussian, Intrinsics, StepPattern, StereoRig, Trajectory,
+};
 use rand::RngExt;
 use std::hint::black_box;
 
@@ -18,7 +20,10 @@ fn gaussian(c: &mut Criterion) {
         let x: Vec<f64> = (0..d).map(|i| i as f64 * 0.01).collect();
         let mut scratch = vec![0.0; d];
         group.bench_with_input(BenchmarkId::from_parameter(d), &d, |b, _| {
-            b.iter(|| g.log_pdf_with(black_box(&x), &mut scratch).expect("valid input"))
+            b.iter(|| {
+                g.log_pdf_with(black_box(&x), &mut scratch)
+                    .expect("valid input")
+            })
         });
     }
     group.finish();
@@ -59,10 +64,16 @@ fn triangulation(c: &mut Criterion) {
         .project_ideal(&Point3::new(0.1, -0.05, 1.2))
         .expect("in front");
     c.bench_function("oac-core/triangulate_dlt/1", |b| {
-        b.iter(|| rig.triangulate_dlt(black_box(&pl), black_box(&pr)).expect("valid"))
+        b.iter(|| {
+            rig.triangulate_dlt(black_box(&pl), black_box(&pr))
+                .expect("valid")
+        })
     });
     c.bench_function("oac-core/triangulate_midpoint/1", |b| {
-        b.iter(|| rig.triangulate_midpoint(black_box(&pl), black_box(&pr)).expect("valid"))
+        b.iter(|| {
+            rig.triangulate_midpoint(black_box(&pl), black_box(&pr))
+                .expect("valid")
+        })
     });
     c.bench_function("oac-core/epipolar_distance/1", |b| {
         b.iter(|| {

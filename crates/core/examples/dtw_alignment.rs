@@ -11,7 +11,9 @@
 use oac_core::{needleman_wunsch, Dtw, NwParams, StepPattern};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let a: Vec<f64> = (0..60).map(|i| (i as f64 / 60.0 * std::f64::consts::TAU).sin()).collect();
+    let a: Vec<f64> = (0..60)
+        .map(|i| (i as f64 / 60.0 * std::f64::consts::TAU).sin())
+        .collect();
     let mut b: Vec<f64> = (0..78)
         .map(|i| (i as f64 / 78.0 * std::f64::consts::TAU).sin())
         .collect();
@@ -29,13 +31,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.path.last()
         );
     }
-    let band = Dtw::new(StepPattern::symmetric())
-        .with_band(Some(3))
-        .align(a.len(), b.len(), |i, j| (a[i] - b[j]).abs());
+    let band =
+        Dtw::new(StepPattern::symmetric())
+            .with_band(Some(3))
+            .align(a.len(), b.len(), |i, j| (a[i] - b[j]).abs());
     println!("with a Sakoe-Chiba band of 3: {:?}", band.map(|r| r.cost));
 
     let truth = ["reach", "grasp", "lift", "move", "place", "release"];
-    let recognised = ["reach", "grasp", "move", "move", "place", "retract", "release"];
+    let recognised = [
+        "reach", "grasp", "move", "move", "place", "retract", "release",
+    ];
     let nw = needleman_wunsch(
         &truth,
         &recognised,

@@ -34,13 +34,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
     )?;
     let rig = StereoRig::new(left, right)?;
-    println!("baseline {:.3} m\nF =\n{}", rig.baseline(), rig.fundamental());
+    println!(
+        "baseline {:.3} m\nF =\n{}",
+        rig.baseline(),
+        rig.fundamental()
+    );
 
     let mut rng = rng_from_seed(1);
     println!("depth_m  sigma_px  dlt_rmse_mm  midpoint_rmse_mm  predicted_depth_sd_mm");
     for depth in [0.5, 1.0, 2.0] {
-        for sigma in [0.0, 0.5, 1.0] {
-            let noise = Normal::new(0.0, sigma.max(1e-300))?;
+        for sigma in [0.0f64, 0.5, 1.0] {
+            let noise = Normal::new(0.0, sigma)?;
             let (mut se_dlt, mut se_mid, mut n) = (0.0, 0.0, 0);
             for _ in 0..2000 {
                 let p = Point3::new(
@@ -55,13 +59,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     cam.ideal_from_observed(q)
                 };
                 let (ql, qr) = (obs(rig.left())?, obs(rig.right())?);
-                if let (Ok(a), Ok(b)) = (rig.triangulate_dlt(&ql, &qr), rig.triangulate_midpoint(&ql, &qr)) {
+                if let (Ok(a), Ok(b)) = (
+                    rig.triangulate_dlt(&ql, &qr),
+                    rig.triangulate_midpoint(&ql, &qr),
+                ) {
                     se_dlt += (a - p).norm_squared();
                     se_mid += (b - p).norm_squared();
                     n += 1;
                 }
             }
-            let predicted = depth * depth * sigma * std::f64::consts::SQRT_2 / (580.0 * rig.baseline());
+            let predicted =
+                depth * depth * sigma * std::f64::consts::SQRT_2 / (580.0 * rig.baseline());
             println!(
                 "{depth:7.1}  {sigma:8.1}  {:11.3}  {:16.3}  {:21.3}",
                 1e3 * (se_dlt / n as f64).sqrt(),

@@ -535,9 +535,7 @@ impl StereoRig {
         let s = (b * e - d) / denom;
         let t = (e - b * d) / denom;
         if !(s > 0.0) || !(t > 0.0) {
-            return Err(Error::BehindCamera {
-                depth: s.min(t),
-            });
+            return Err(Error::BehindCamera { depth: s.min(t) });
         }
         let pl = ol + dl.into_inner() * s;
         let pr = or + dr.into_inner() * t;
@@ -614,7 +612,9 @@ mod tests {
     fn parallel_rig_epipolar_lines_are_rows() {
         // Same K: F p̄_L ∝ (0, -1, v): the line v' = v; a pixel 3 rows off is 3 px away.
         let rig = parallel_rig();
-        let l = rig.epipolar_line_in_right(&Point2::new(100.0, 200.0)).unwrap();
+        let l = rig
+            .epipolar_line_in_right(&Point2::new(100.0, 200.0))
+            .unwrap();
         assert_relative_eq!(l.x, 0.0, epsilon = 1e-15);
         assert_relative_eq!(l.y.abs(), 1.0, epsilon = 1e-15);
         assert_relative_eq!(-l.z / l.y, 200.0, epsilon = 1e-9);

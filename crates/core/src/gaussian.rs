@@ -396,7 +396,7 @@ impl Gaussian {
 /// NaN inputs give NaN (callers validate their inputs; this is an inner-loop helper).
 pub fn log_sum_exp(values: &[f64]) -> f64 {
     let m = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if m == f64::NEG_INFINITY || m == f64::INFINITY {
+    if m.is_infinite() {
         return if values.iter().any(|v| v.is_nan()) {
             f64::NAN
         } else {
@@ -430,7 +430,11 @@ mod tests {
         let d = Gaussian::diagonal(mean.clone(), var.clone()).unwrap();
         let f = Gaussian::new(mean, DMatrix::from_diagonal(&var)).unwrap();
         let x = [0.0, 0.0, 0.0];
-        assert_relative_eq!(d.log_pdf(&x).unwrap(), f.log_pdf(&x).unwrap(), epsilon = 1e-12);
+        assert_relative_eq!(
+            d.log_pdf(&x).unwrap(),
+            f.log_pdf(&x).unwrap(),
+            epsilon = 1e-12
+        );
         assert!(d.is_diagonal() && !f.is_diagonal());
     }
 
@@ -462,7 +466,9 @@ mod tests {
         let g = Gaussian::new(m, DMatrix::identity(2, 2)).unwrap();
         assert!(g.log_pdf(&[0.0]).is_err());
         assert!(g.log_pdf(&[0.0, f64::INFINITY]).is_err());
-        assert!(regularize_covariance(&DMatrix::identity(2, 2), Regularization::Ridge(-1.0)).is_err());
+        assert!(
+            regularize_covariance(&DMatrix::identity(2, 2), Regularization::Ridge(-1.0)).is_err()
+        );
     }
 
     #[test]
@@ -529,9 +535,16 @@ mod tests {
             -1000.0 + 4f64.ln(),
             epsilon = 1e-12
         );
-        assert_relative_eq!(log_sum_exp(&[800.0, 800.0]), 800.0 + 2f64.ln(), epsilon = 1e-12);
+        assert_relative_eq!(
+            log_sum_exp(&[800.0, 800.0]),
+            800.0 + 2f64.ln(),
+            epsilon = 1e-12
+        );
         assert_eq!(log_sum_exp(&[]), f64::NEG_INFINITY);
-        assert_eq!(log_sum_exp(&[f64::NEG_INFINITY, f64::NEG_INFINITY]), f64::NEG_INFINITY);
+        assert_eq!(
+            log_sum_exp(&[f64::NEG_INFINITY, f64::NEG_INFINITY]),
+            f64::NEG_INFINITY
+        );
         assert_eq!(log_sum_exp(&[f64::INFINITY, 0.0]), f64::INFINITY);
         assert!(log_sum_exp(&[1.0, f64::NAN]).is_nan());
     }

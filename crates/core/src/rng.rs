@@ -75,8 +75,14 @@ mod tests {
 
     #[test]
     fn parallel_results_do_not_depend_on_thread_count() {
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let four = rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .build()
+            .unwrap();
         let a = one.install(|| draw(42, 64));
         let b = four.install(|| draw(42, 64));
         assert_eq!(a, b);

@@ -65,11 +65,14 @@ impl Trajectory {
                 reason: "a trajectory needs at least one channel",
             });
         }
-        let expected = times.len().checked_mul(dim).ok_or(Error::InvalidParameter {
-            name: "dim",
-            value: dim as f64,
-            reason: "samples x dim overflows usize",
-        })?;
+        let expected = times
+            .len()
+            .checked_mul(dim)
+            .ok_or(Error::InvalidParameter {
+                name: "dim",
+                value: dim as f64,
+                reason: "samples x dim overflows usize",
+            })?;
         if values.len() != expected {
             return Err(Error::DimensionMismatch {
                 what: "trajectory values (samples x dim)",
@@ -265,7 +268,13 @@ impl Trajectory {
             .times
             .iter()
             .enumerate()
-            .map(|(i, &t)| if i == last { 1.0 } else { (t - start_s) / duration_s })
+            .map(|(i, &t)| {
+                if i == last {
+                    1.0
+                } else {
+                    (t - start_s) / duration_s
+                }
+            })
             .collect::<Vec<_>>();
         // Rounding cannot break strict monotonicity for distinct finite inputs unless
         // they are closer than one ulp of the duration; re-validate to be sure.
@@ -294,11 +303,7 @@ impl Trajectory {
         }
         let (start, end) = (self.start_time(), self.end_time());
         if !(t_s >= start && t_s <= end) {
-            return Err(Error::TimeOutOfRange {
-                t: t_s,
-                start,
-                end,
-            });
+            return Err(Error::TimeOutOfRange { t: t_s, start, end });
         }
         // Index of the first time stamp > t_s, clamped so that [k-1, k] brackets t_s.
         let k = self.times.partition_point(|&t| t <= t_s);
@@ -312,9 +317,7 @@ impl Trajectory {
         let w = (t_s - t0) / (t1 - t0);
         let a = &self.values[(k - 1) * self.dim..k * self.dim];
         let b = &self.values[k * self.dim..(k + 1) * self.dim];
-        for ((o, &x0), &x1) in out.iter_mut().zip(a).zip(b) {
-            *o = x0 + w * (x1 - x0);
-        }
+        lerp_into(a, b, w, out);
         Ok(())
     }
 
@@ -360,9 +363,7 @@ impl Trajectory {
             let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
             let a = &self.values[(k - 1) * self.dim..k * self.dim];
             let b = &self.values[k * self.dim..(k + 1) * self.dim];
-            for ((o, &x0), &x1) in out.iter_mut().zip(a).zip(b) {
-                *o = x0 + w * (x1 - x0);
-            }
+            lerp_into(a, b, w, out);
         }
         Trajectory::new(times, self.dim, values).map_err(|e| match e {
             // Only possible when the span is so short that evenly spaced times collide.
@@ -456,6 +457,14 @@ impl Trajectory {
             self.dim,
             self.values.clone(),
         )
+    }
+}
+
+/// `out = (1 - w) a + w b`: a convex combination for `w` in `[0, 1]` that returns
+/// `a` and `b` exactly at the ends (unlike `a + w (b - a)`).
+fn lerp_into(a: &[f64], b: &[f64], w: f64, out: &mut [f64]) {
+    for ((o, &x0), &x1) in out.iter_mut().zip(a).zip(b) {
+        *o = (1.0 - w) * x0 + w * x1;
     }
 }
 
@@ -846,7 +855,10 @@ mod tests {
         assert_eq!(tr.channel(2), None);
         let m = tr.to_matrix();
         assert_eq!(m[(2, 0)], 5.0);
-        assert_eq!(Trajectory::from_matrix(tr.times().to_vec(), &m).unwrap(), tr);
+        assert_eq!(
+            Trajectory::from_matrix(tr.times().to_vec(), &m).unwrap(),
+            tr
+        );
         assert_eq!(tr.duration(), 1.0);
     }
 
@@ -965,7 +977,10 @@ mod tests {
         assert!(m.push_frame(0.2, &[None]).is_err());
         assert_eq!(m.len(), 2);
         assert_eq!(m.get(0, 1), None);
-        assert_eq!(m.track("elbow").unwrap()[1], Some(Point3::new(0.0, 0.0, 1.0)));
+        assert_eq!(
+            m.track("elbow").unwrap()[1],
+            Some(Point3::new(0.0, 0.0, 1.0))
+        );
         assert!(m.track("knee").is_err());
         let hand = m.to_trajectory(&["hand"]).unwrap();
         assert_eq!(hand.values(), &[1.0, 2.0, 3.0, 1.5, 2.0, 3.0]);

@@ -1,0 +1,1851 @@
+//! MCAP files of trajectories, marker sets and label sequences.
+//!
+//! [`McapWriter`] writes [`Trajectory`], [`MarkerSet`] and [`LabelSequence`] streams into
+//! one MCAP file, one topic per stream; [`McapReader`] reads them back bit-exactly. The
+//! files are plain MCAP with JSON messages and JSON Schemas, so MCAP tools (`mcap info`,
+//! `mcap cat --json`) and viewers (Foxglove, Lichtblick) open them as they are.
+//!
+//! ```no_run
+//! use oac_core::{LabelSequence, McapReader, McapWriter, Trajectory};
+//! # fn main() -> oac_core::Result<()> {
+//! let arm = Trajectory::uniform(0.0, 0.01, 2, vec![0.0, 1.0, 0.1, 1.1, 0.2, 1.2])?;
+//! let labels = LabelSequence::new(vec![0.0, 0.01], vec!["reach".into(), "grasp".into()])?;
+//!
+//! let mut w = McapWriter::create("take1.mcap")?; // writes `.take1.mcap.tmp-*` beside it
+//! w.write_trajectory("/joint_states", &arm, Some(&["shoulder", "elbow"]))?;
+//! w.write_labels("/labels", &labels)?;
+//! w.finish()?; // renames the finished file onto take1.mcap
+//!
+//! let r = McapReader::open("take1.mcap")?;
+//! assert_eq!(r.read_trajectory("/joint_states")?, arm);
+//! assert_eq!(r.read_labels("/labels")?, labels);
+//! # Ok(()) }
+//! ```
+//!
+//! # File layout
+//!
+//! * MCAP with an empty profile, library `oac-core/<version> (mcap-rust/<version>)`,
+//!   uncompressed chunks with message indexes, chunk indexes, statistics, schemas and
+//!   channels repeated in the summary, summary offsets, and CRCs over every chunk, the data
+//!   section and the summary section.
+//! * One channel per topic (a topic is written once per file). Message encoding `json`,
+//!   schema encoding `jsonschema` (JSON Schema draft 2020-12, one schema per kind).
+//! * Every channel's metadata holds `oac_kind` (`trajectory`, `markers` or `labels`),
+//!   `oac_format` (`1`) and `log_time_origin_s` (see *Time* below), plus per kind:
+//!
+//! | kind | schema name | one message per | message JSON | more channel metadata |
+//! |------|-------------|-----------------|--------------|-----------------------|
+//! | `trajectory` | `oac.TrajectorySample` | sample | `{"t": 0.25, "values": [0.1, -2.0]}` | `dim` (`"2"`), optional `channel_names` (JSON array, `["shoulder","elbow"]`) |
+//! | `markers` | `oac.MarkerFrame` | frame | `{"t": 0.25, "markers": [{"name": "hand", "position": [0.1, 0.2, 1.3]}]}` | `marker_names` (JSON array, storage order) |
+//! | `labels` | `oac.Label` | label | `{"t": 0.25, "label": "reach"}` | — |
+//!
+//! Values are in SI units (positions in metres). A marker missing in a frame is
+//! **omitted** from that frame's `markers` list (so every message matches its schema);
+//! present markers are listed in `marker_names` order. Floating-point numbers are written
+//! in their shortest round-trip form and parsed exactly, so a round trip is bit-identical.
+//! A message's `sequence` is its index within its topic, from 0.
+//!
+//! # Time
+//!
+//! The JSON field `t` holds the exact time stamp in seconds (any finite `f64`, negative and
+//! fractional included) and is the only time the reader uses. The MCAP `log_time` and
+//! `publish_time` (unsigned nanoseconds, which viewers show as time since 1970-01-01) are
+//! `round((t - origin) * 1e9)`, clamped to `0..=u64::MAX`, where `origin` is
+//! [`McapWriter::with_time_origin`] (default 0 s) and stored as `log_time_origin_s`. Time
+//! stamps before the origin all map to `log_time` 0; pick an origin at or before the
+//! earliest time stamp to keep playback order in a viewer.
+//!
+//! # In Foxglove and Lichtblick
+//!
+//! Plot a trajectory channel with the message path `/joint_states.values[1]`, a marker
+//! coordinate with `/markers.markers[:]{name=="hand"}.position[2]`, and labels with a
+//! *State Transitions* panel on `/labels.label`. The *Raw Messages* panel shows every
+//! message as JSON.
+//!
+//! # Reading checks
+//!
+//! [`McapReader`] reads the whole file and accepts it only complete and intact, so nothing
+//! half-written is ever returned as valid. Before the `mcap` crate parses a single record
+//! it checks both magics, the footer, a nonzero summary CRC and data section CRC that
+//! match (so a truncation, or a flipped byte anywhere, is detected), and the record
+//! framing (records tile the data section, each chunk and the summary section exactly;
+//! chunks are uncompressed). Then it reads every record in order with chunk CRCs
+//! checked, requires schemas and channels repeated in the summary to match, and requires
+//! the statistics found through the footer to count exactly the messages read, per
+//! channel. Each `read_*` checks the channel's `oac_kind`, `oac_format`, schema name and
+//! encodings ([`Error::MalformedContent`] otherwise), parses every message (errors name
+//! the topic and the message index), and validates the result through the type's
+//! constructor (finite, strictly increasing time stamps; dimensions).
+//!
+//! # Limitations
+//!
+//! * Reading loads the whole file into memory (suits the recordings and fixtures here).
+//! * Compressed chunks (zstd, lz4) are not supported: `mcap` is built without codecs, and
+//!   such a file is rejected with [`Error::Mcap`] (`UnsupportedCompression`).
+//! * Only files with data and summary CRCs and a summary with statistics are accepted
+//!   (the `mcap` writers' defaults).
+//! * CRC-32 detects every corruption confined to 32 consecutive bits, and misses scattered
+//!   damage with probability about 2⁻³². A deliberately crafted file with valid CRCs and
+//!   framing still reaches the `mcap` record parser; its string and map length fields are
+//!   bounded by the record but may make it reserve up to 4 GiB before failing.
+//! * [`McapWriter::create`]'s temporary file gets default permissions, and the finished
+//!   file replaces the old one (and its permissions) by rename. A process killed while
+//!   writing leaves a `.<name>.tmp-<pid>-<n>` file behind (never a damaged destination).
+
+use crate::error::{Error, Result};
+use crate::trajectory::{LabelSequence, MarkerSet, Trajectory};
+use mcap::read::ChannelAccumulator;
+use mcap::records::{self, op, MessageHeader, Record};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use mcap::{Channel, McapError, WriteOptions, MAGIC};
+use nalgebra::Point3;
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::ffi::OsString;
+use std::fmt;
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+/// Message encoding of every channel.
+const MESSAGE_ENCODING: &str = "json";
+/// Schema encoding of every schema.
+const SCHEMA_ENCODING: &str = "jsonschema";
+/// Version of the layout described in the module documentation.
+const FORMAT_VERSION: &str = "1";
+
+/// Channel metadata keys.
+const KEY_KIND: &str = "oac_kind";
+const KEY_FORMAT: &str = "oac_format";
+const KEY_ORIGIN: &str = "log_time_origin_s";
+const KEY_DIM: &str = "dim";
+const KEY_CHANNEL_NAMES: &str = "channel_names";
+const KEY_MARKER_NAMES: &str = "marker_names";
+
+const TRAJECTORY_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "oac.TrajectorySample",
+  "description": "One sample of an oac trajectory. The channel metadata gives the number of values ('dim') and optionally their names ('channel_names').",
+  "type": "object",
+  "properties": {
+    "t": {
+      "type": "number",
+      "description": "Time stamp (s); exact, log_time is derived from it"
+    },
+    "values": {
+      "type": "array",
+      "items": { "type": "number" },
+      "description": "One value per channel, SI units"
+    }
+  },
+  "required": ["t", "values"]
+}"#;
+
+const MARKERS_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "oac.MarkerFrame",
+  "description": "One frame of named 3-D markers. Markers not seen in the frame are omitted; the channel metadata 'marker_names' lists all markers.",
+  "type": "object",
+  "properties": {
+    "t": {
+      "type": "number",
+      "description": "Time stamp (s); exact, log_time is derived from it"
+    },
+    "markers": {
+      "type": "array",
+      "items": {
+        "type": "object",
+        "properties": {
+          "name": { "type": "string", "description": "Marker name" },
+          "position": {
+            "type": "array",
+            "items": { "type": "number" },
+            "minItems": 3,
+            "maxItems": 3,
+            "description": "x, y, z (m)"
+          }
+        },
+        "required": ["name", "position"]
+      }
+    }
+  },
+  "required": ["t", "markers"]
+}"#;
+
+const LABELS_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "oac.Label",
+  "description": "One label (a primitive or action name) at a time stamp.",
+  "type": "object",
+  "properties": {
+    "t": {
+      "type": "number",
+      "description": "Time stamp (s); exact, log_time is derived from it"
+    },
+    "label": { "type": "string", "description": "The label" }
+  },
+  "required": ["t", "label"]
+}"#;
+
+/// The kinds of stream this module writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Trajectory,
+    Markers,
+    Labels,
+}
+
+impl Kind {
+    /// Value of the `oac_kind` channel metadata.
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Trajectory => "trajectory",
+            Kind::Markers => "markers",
+            Kind::Labels => "labels",
+        }
+    }
+
+    /// MCAP schema name.
+    fn schema_name(self) -> &'static str {
+        match self {
+            Kind::Trajectory => "oac.TrajectorySample",
+            Kind::Markers => "oac.MarkerFrame",
+            Kind::Labels => "oac.Label",
+        }
+    }
+
+    /// JSON Schema text.
+    fn schema(self) -> &'static str {
+        match self {
+            Kind::Trajectory => TRAJECTORY_SCHEMA,
+            Kind::Markers => MARKERS_SCHEMA,
+            Kind::Labels => LABELS_SCHEMA,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct TrajectoryMessage<'a> {
+    t: f64,
+    values: &'a [f64],
+}
+
+#[derive(Serialize)]
+struct MarkerEntry<'a> {
+    name: &'a str,
+    position: [f64; 3],
+}
+
+#[derive(Serialize)]
+struct MarkersMessage<'a> {
+    t: f64,
+    markers: Vec<MarkerEntry<'a>>,
+}
+
+#[derive(Serialize)]
+struct LabelMessage<'a> {
+    t: f64,
+    label: &'a str,
+}
+
+/// `round((t_s - origin_s) * 1e9)` nanoseconds, clamped to `0..=u64::MAX`.
+fn log_time_ns(t_s: f64, origin_s: f64) -> u64 {
+    let ns = ((t_s - origin_s) * 1e9).round();
+    if ns.is_nan() || ns <= 0.0 {
+        0
+    } else {
+        // Float-to-integer `as` saturates at u64::MAX.
+        ns as u64
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Writing
+// ---------------------------------------------------------------------------------------
+
+/// Counter that makes temporary file names unique within the process.
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// The temporary file of [`McapWriter::create`] and where it goes on success.
+///
+/// Dropping it before [`AtomicTarget::commit`] succeeded removes the temporary file.
+struct AtomicTarget {
+    temp: PathBuf,
+    dest: PathBuf,
+    /// A second handle of the temporary file, to `sync_all` it before the rename.
+    sync: Option<File>,
+    committed: bool,
+}
+
+impl AtomicTarget {
+    /// Syncs the temporary file and renames it onto the destination.
+    fn commit(&mut self) -> Result<()> {
+        if let Some(file) = &self.sync {
+            file.sync_all().map_err(|source| Error::Io {
+                path: self.temp.clone(),
+                source,
+            })?;
+        }
+        fs::rename(&self.temp, &self.dest).map_err(|source| Error::Io {
+            path: self.dest.clone(),
+            source,
+        })?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for AtomicTarget {
+    fn drop(&mut self) {
+        if !self.committed {
+            // Best effort: the file may already be gone, and Drop cannot report errors.
+            let _ = fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// Creates `.<name>.tmp-<pid>-<n>` in `dir` that did not exist before.
+fn create_temp_file(dir: &Path, name: &std::ffi::OsStr) -> io::Result<(PathBuf, File)> {
+    for _ in 0..1000 {
+        let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+        let mut temp_name = OsString::from(".");
+        temp_name.push(name);
+        temp_name.push(format!(".tmp-{}-{n}", std::process::id()));
+        let temp = dir.join(temp_name);
+        match OpenOptions::new().write(true).create_new(true).open(&temp) {
+            Ok(file) => return Ok((temp, file)),
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(io::Error::new(
+        io::ErrorKind::AlreadyExists,
+        "no free temporary file name found",
+    ))
+}
+
+/// Writes trajectories, marker sets and label sequences into one MCAP file (layout in the
+/// [module documentation](self)).
+///
+/// [`McapWriter::create`] writes a file atomically: everything goes to a temporary file
+/// beside the destination, and only [`McapWriter::finish`] renames the complete file onto
+/// it. If writing fails or the writer is dropped without `finish`, the temporary file is
+/// removed and an existing file at the destination is left untouched.
+/// [`McapWriter::new`] writes into any `Write + Seek` sink instead (a
+/// `Cursor<Vec<u8>>` for an in-memory file).
+///
+/// Each topic can be written once. Write errors from the sink leave the writer failed:
+/// later calls return errors too.
+pub struct McapWriter<W: Write + Seek = BufWriter<File>> {
+    /// `Some` until `finish` or drop (both consume the writer).
+    mcap: Option<mcap::Writer<W>>,
+    topics: BTreeSet<String>,
+    time_origin_s: f64,
+    /// Declared after `mcap`, so the file handle is closed before the temp file is removed.
+    target: Option<AtomicTarget>,
+}
+
+impl McapWriter<BufWriter<File>> {
+    /// Starts an MCAP file that [`finish`](McapWriter::finish) atomically moves to `path`.
+    ///
+    /// The data goes to a new temporary file `.<file name>.tmp-<pid>-<n>` in the same
+    /// directory (so the final rename stays on one file system). `path` must name a file
+    /// in an existing directory.
+    pub fn create(path: impl AsRef<Path>) -> Result<Self> {
+        let dest = path.as_ref().to_path_buf();
+        let name = dest.file_name().ok_or_else(|| Error::Io {
+            path: dest.clone(),
+            source: io::Error::new(io::ErrorKind::InvalidInput, "the path does not name a file"),
+        })?;
+        let dir = dest.parent().unwrap_or_else(|| Path::new(""));
+        let (temp, file) = create_temp_file(dir, name).map_err(|source| Error::Io {
+            path: dest.clone(),
+            source,
+        })?;
+        let mut target = AtomicTarget {
+            temp,
+            dest,
+            sync: None,
+            committed: false,
+        };
+        // On error `target` is dropped here, which removes the temporary file.
+        target.sync = Some(file.try_clone().map_err(|source| Error::Io {
+            path: target.temp.clone(),
+            source,
+        })?);
+        McapWriter::start(BufWriter::new(file), Some(target))
+    }
+}
+
+impl<W: Write + Seek> McapWriter<W> {
+    /// Starts an MCAP file in `writer` (written from its current position).
+    ///
+    /// [`finish`](McapWriter::finish) returns the writer, e.g. the `Cursor<Vec<u8>>` holding
+    /// the file.
+    pub fn new(writer: W) -> Result<Self> {
+        McapWriter::start(writer, None)
+    }
+
+    fn start(writer: W, target: Option<AtomicTarget>) -> Result<Self> {
+        let options = WriteOptions::new()
+            .compression(None)
+            .profile("")
+            .library(format!(
+                "oac-core/{} ({})",
+                env!("CARGO_PKG_VERSION"),
+                mcap::LIBRARY_IDENTIFIER
+            ))
+            .use_chunks(true)
+            .calculate_chunk_crcs(true)
+            .calculate_data_section_crc(true)
+            .calculate_summary_section_crc(true);
+        let mcap = match options.create(writer) {
+            Ok(mcap) => mcap,
+            Err(e) => return Err(mcap_error(target.as_ref(), e)),
+        };
+        Ok(McapWriter {
+            mcap: Some(mcap),
+            topics: BTreeSet::new(),
+            time_origin_s: 0.0,
+            target,
+        })
+    }
+
+    /// Sets the time that maps to MCAP `log_time` 0 (default 0 s); see the module
+    /// documentation. Must be finite and set before the first topic is written.
+    pub fn with_time_origin(mut self, origin_s: f64) -> Result<Self> {
+        if !origin_s.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "origin_s",
+                value: origin_s,
+                reason: "the time origin must be finite",
+            });
+        }
+        if !self.topics.is_empty() {
+            return Err(Error::InvalidParameter {
+                name: "origin_s",
+                value: origin_s,
+                reason: "the time origin must be set before any topic is written",
+            });
+        }
+        self.time_origin_s = origin_s;
+        Ok(self)
+    }
+
+    /// The time (s) that maps to MCAP `log_time` 0.
+    pub fn time_origin(&self) -> f64 {
+        self.time_origin_s
+    }
+
+    /// The topics written so far, sorted.
+    pub fn topics(&self) -> impl Iterator<Item = &str> {
+        self.topics.iter().map(String::as_str)
+    }
+
+    /// Writes `trajectory` to `topic`: one `oac.TrajectorySample` message per sample.
+    ///
+    /// `channel_names`, if given, names the `dim()` channels (unique names) and is stored
+    /// in the channel metadata; [`McapReader::channel_names`] returns it.
+    pub fn write_trajectory(
+        &mut self,
+        topic: &str,
+        trajectory: &Trajectory,
+        channel_names: Option<&[&str]>,
+    ) -> Result<()> {
+        self.check_topic(topic)?;
+        let dim = trajectory.dim();
+        let mut metadata = self.base_metadata(Kind::Trajectory);
+        metadata.insert(KEY_DIM.into(), dim.to_string());
+        if let Some(names) = channel_names {
+            if names.len() != dim {
+                return Err(Error::DimensionMismatch {
+                    what: "trajectory channel names vs. dim",
+                    expected: dim,
+                    got: names.len(),
+                });
+            }
+            if let Some(name) = first_duplicate(names.iter().copied()) {
+                return Err(Error::DuplicateName {
+                    what: "trajectory channel names",
+                    name: name.to_owned(),
+                });
+            }
+            metadata.insert(KEY_CHANNEL_NAMES.into(), serde_json::to_string(names)?);
+        }
+        let channel_id = self.add_channel(topic, Kind::Trajectory, &metadata)?;
+        let mut buf = Vec::new();
+        for (index, (&t, values)) in trajectory
+            .times()
+            .iter()
+            .zip(trajectory.samples())
+            .enumerate()
+        {
+            buf.clear();
+            serde_json::to_writer(&mut buf, &TrajectoryMessage { t, values })?;
+            self.write_message(channel_id, index, t, &buf)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `markers` to `topic`: one `oac.MarkerFrame` message per frame (a frame may
+    /// be empty; missing markers are omitted from their frame).
+    pub fn write_markers(&mut self, topic: &str, markers: &MarkerSet) -> Result<()> {
+        self.check_topic(topic)?;
+        let mut metadata = self.base_metadata(Kind::Markers);
+        metadata.insert(
+            KEY_MARKER_NAMES.into(),
+            serde_json::to_string(markers.names())?,
+        );
+        let channel_id = self.add_channel(topic, Kind::Markers, &metadata)?;
+        let mut buf = Vec::new();
+        for (index, &t) in markers.times().iter().enumerate() {
+            let frame = markers.frame(index).unwrap_or(&[]);
+            let entries = markers
+                .names()
+                .iter()
+                .zip(frame)
+                .filter_map(|(name, p)| {
+                    p.map(|p| MarkerEntry {
+                        name,
+                        position: [p.x, p.y, p.z],
+                    })
+                })
+                .collect();
+            buf.clear();
+            serde_json::to_writer(
+                &mut buf,
+                &MarkersMessage {
+                    t,
+                    markers: entries,
+                },
+            )?;
+            self.write_message(channel_id, index, t, &buf)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `labels` to `topic`: one `oac.Label` message per label (an empty sequence
+    /// gives a channel without messages).
+    pub fn write_labels(&mut self, topic: &str, labels: &LabelSequence) -> Result<()> {
+        self.check_topic(topic)?;
+        let metadata = self.base_metadata(Kind::Labels);
+        let channel_id = self.add_channel(topic, Kind::Labels, &metadata)?;
+        let mut buf = Vec::new();
+        for (index, (&t, label)) in labels.times().iter().zip(labels.labels()).enumerate() {
+            buf.clear();
+            serde_json::to_writer(&mut buf, &LabelMessage { t, label })?;
+            self.write_message(channel_id, index, t, &buf)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the summary, footer and end magic, and returns the sink.
+    ///
+    /// For a writer from [`McapWriter::create`] the file is then synced and renamed onto
+    /// the destination; the returned `BufWriter` refers to the renamed file and can simply
+    /// be dropped. On error nothing is renamed and the temporary file is removed.
+    pub fn finish(mut self) -> Result<W> {
+        let mut mcap = self
+            .mcap
+            .take()
+            .expect("present until finish or drop, which both consume the writer");
+        let finished = mcap.finish();
+        let mut inner = mcap.into_inner();
+        if let Err(e) = finished {
+            return Err(mcap_error(self.target.as_ref(), e));
+        }
+        inner.flush().map_err(|source| self.io_error(source))?;
+        if let Some(target) = self.target.as_mut() {
+            target.commit()?;
+        }
+        Ok(inner)
+    }
+
+    fn check_topic(&self, topic: &str) -> Result<()> {
+        if topic.is_empty() {
+            return Err(Error::Empty {
+                what: "MCAP topic name",
+            });
+        }
+        if self.topics.contains(topic) {
+            return Err(Error::DuplicateName {
+                what: "MCAP topics (each topic is written once per file)",
+                name: topic.to_owned(),
+            });
+        }
+        Ok(())
+    }
+
+    fn base_metadata(&self, kind: Kind) -> BTreeMap<String, String> {
+        BTreeMap::from([
+            (KEY_KIND.to_owned(), kind.name().to_owned()),
+            (KEY_FORMAT.to_owned(), FORMAT_VERSION.to_owned()),
+            // `{}` of an f64 prints the shortest string that parses back to it.
+            (KEY_ORIGIN.to_owned(), format!("{}", self.time_origin_s)),
+        ])
+    }
+
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        kind: Kind,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<u16> {
+        let mcap = self.mcap_mut();
+        let added = mcap
+            .add_schema(
+                kind.schema_name(),
+                SCHEMA_ENCODING,
+                kind.schema().as_bytes(),
+            )
+            .and_then(|schema_id| mcap.add_channel(schema_id, topic, MESSAGE_ENCODING, metadata));
+        let channel_id = added.map_err(|e| mcap_error(self.target.as_ref(), e))?;
+        self.topics.insert(topic.to_owned());
+        Ok(channel_id)
+    }
+
+    fn write_message(
+        &mut self,
+        channel_id: u16,
+        index: usize,
+        t_s: f64,
+        data: &[u8],
+    ) -> Result<()> {
+        let ns = log_time_ns(t_s, self.time_origin_s);
+        let header = MessageHeader {
+            channel_id,
+            sequence: u32::try_from(index).unwrap_or(u32::MAX),
+            log_time: ns,
+            publish_time: ns,
+        };
+        let written = self.mcap_mut().write_to_known_channel(&header, data);
+        written.map_err(|e| mcap_error(self.target.as_ref(), e))
+    }
+
+    fn mcap_mut(&mut self) -> &mut mcap::Writer<W> {
+        self.mcap
+            .as_mut()
+            .expect("present until finish or drop, which both consume the writer")
+    }
+
+    fn io_error(&self, source: io::Error) -> Error {
+        mcap_error(self.target.as_ref(), McapError::Io(source))
+    }
+}
+
+/// An MCAP error as ours: I/O errors of a file writer name the destination file.
+fn mcap_error(target: Option<&AtomicTarget>, e: McapError) -> Error {
+    match (target, e) {
+        (Some(target), McapError::Io(source)) => Error::Io {
+            path: target.dest.clone(),
+            source,
+        },
+        (_, e) => Error::Mcap(e),
+    }
+}
+
+impl<W: Write + Seek> Drop for McapWriter<W> {
+    fn drop(&mut self) {
+        if let Some(mcap) = self.mcap.take() {
+            // Not finished: release the sink without writing a summary (mcap's own Drop
+            // would finish the file). A temporary file is removed by `target`'s Drop.
+            drop(mcap.into_inner());
+        }
+    }
+}
+
+impl<W: Write + Seek> fmt::Debug for McapWriter<W> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("McapWriter")
+            .field("topics", &self.topics)
+            .field("time_origin_s", &self.time_origin_s)
+            .field("temp_file", &self.target.as_ref().map(|t| &t.temp))
+            .field("destination", &self.target.as_ref().map(|t| &t.dest))
+            .finish_non_exhaustive()
+    }
+}
+
+fn first_duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut seen = BTreeSet::new();
+    names.into_iter().find(|&n| !seen.insert(n))
+}
+
+// ---------------------------------------------------------------------------------------
+// Reading
+// ---------------------------------------------------------------------------------------
+
+/// One message as stored in the file.
+struct StoredMessage {
+    sequence: u32,
+    log_time: u64,
+    data: Vec<u8>,
+}
+
+/// A channel with all its messages, in file order.
+struct StoredChannel {
+    channel: Arc<Channel<'static>>,
+    messages: Vec<StoredMessage>,
+}
+
+/// Reads the streams of an MCAP file written by [`McapWriter`] (layout and checks in the
+/// [module documentation](self)).
+///
+/// Opening reads and verifies the whole file; a truncated or corrupted file is rejected
+/// there, so every `read_*` works on complete data.
+pub struct McapReader {
+    /// In channel-id order (the order the writer added them).
+    channels: Vec<StoredChannel>,
+}
+
+impl fmt::Debug for McapReader {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut list = f.debug_list();
+        for c in &self.channels {
+            list.entry(&format_args!(
+                "{:?} ({} messages, {:?})",
+                c.channel.topic,
+                c.messages.len(),
+                c.channel.metadata.get(KEY_KIND)
+            ));
+        }
+        list.finish()
+    }
+}
+
+impl McapReader {
+    /// Reads and verifies the MCAP file at `path`.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let bytes = fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        McapReader::from_bytes(bytes)
+    }
+
+    /// Verifies an MCAP file held in memory.
+    pub fn from_bytes(bytes: impl AsRef<[u8]>) -> Result<Self> {
+        let bytes = bytes.as_ref();
+        check_crcs(bytes)?;
+        let scan = scan_records(bytes)?;
+        scan.check_summary(bytes)
+    }
+
+    /// The topics in the file, in the order they were written.
+    pub fn topics(&self) -> Vec<String> {
+        let mut seen = BTreeSet::new();
+        self.channels
+            .iter()
+            .map(|c| c.channel.topic.as_str())
+            .filter(|t| seen.insert(*t))
+            .map(str::to_owned)
+            .collect()
+    }
+
+    /// The `oac_kind` of `topic` (`"trajectory"`, `"markers"`, `"labels"`), or `None` for a
+    /// channel that oac did not write.
+    pub fn kind(&self, topic: &str) -> Result<Option<&str>> {
+        Ok(self
+            .channel(topic)?
+            .channel
+            .metadata
+            .get(KEY_KIND)
+            .map(String::as_str))
+    }
+
+    /// Number of messages on `topic`.
+    pub fn message_count(&self, topic: &str) -> Result<usize> {
+        Ok(self.channel(topic)?.messages.len())
+    }
+
+    /// The channel names stored with the trajectory on `topic`, if any were written.
+    pub fn channel_names(&self, topic: &str) -> Result<Option<Vec<String>>> {
+        let c = self.typed_channel(topic, Kind::Trajectory)?;
+        let dim = trajectory_dim(topic, &c.channel)?;
+        let Some(text) = c.channel.metadata.get(KEY_CHANNEL_NAMES) else {
+            return Ok(None);
+        };
+        let names = parse_name_list(text).map_err(|reason| {
+            malformed(topic, format!("metadata {KEY_CHANNEL_NAMES:?}: {reason}"))
+        })?;
+        if names.len() != dim {
+            return Err(malformed(
+                topic,
+                format!(
+                    "metadata {KEY_CHANNEL_NAMES:?} holds {} names for dim {dim}",
+                    names.len()
+                ),
+            ));
+        }
+        Ok(Some(names))
+    }
+
+    /// The trajectory on `topic`.
+    pub fn read_trajectory(&self, topic: &str) -> Result<Trajectory> {
+        let c = self.typed_channel(topic, Kind::Trajectory)?;
+        let dim = trajectory_dim(topic, &c.channel)?;
+        let mut times = Vec::with_capacity(c.messages.len());
+        let mut values = Vec::new();
+        for (index, m) in c.messages.iter().enumerate() {
+            decode_sample(&m.data, dim, &mut times, &mut values)
+                .map_err(|reason| message_error(topic, index, m, &reason))?;
+        }
+        Trajectory::new(times, dim, values).map_err(|e| {
+            malformed(
+                topic,
+                format!("the messages do not form a valid trajectory: {e}"),
+            )
+        })
+    }
+
+    /// The marker set on `topic`.
+    pub fn read_markers(&self, topic: &str) -> Result<MarkerSet> {
+        let c = self.typed_channel(topic, Kind::Markers)?;
+        let text = c.channel.metadata.get(KEY_MARKER_NAMES).ok_or_else(|| {
+            malformed(
+                topic,
+                format!("channel metadata lacks {KEY_MARKER_NAMES:?}"),
+            )
+        })?;
+        let names = parse_name_list(text).map_err(|reason| {
+            malformed(topic, format!("metadata {KEY_MARKER_NAMES:?}: {reason}"))
+        })?;
+        let index_of: HashMap<&str, usize> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.as_str(), i))
+            .collect();
+        let mut set = MarkerSet::new(names.clone()).map_err(|e| {
+            malformed(
+                topic,
+                format!("metadata {KEY_MARKER_NAMES:?} is not a valid marker list: {e}"),
+            )
+        })?;
+        let mut frame: Vec<Option<Point3<f64>>> = vec![None; names.len()];
+        for (index, m) in c.messages.iter().enumerate() {
+            decode_frame(&m.data, &index_of, &mut frame)
+                .and_then(|t| set.push_frame(t, &frame).map_err(|e| e.to_string()))
+                .map_err(|reason| message_error(topic, index, m, &reason))?;
+        }
+        Ok(set)
+    }
+
+    /// The label sequence on `topic`.
+    pub fn read_labels(&self, topic: &str) -> Result<LabelSequence> {
+        let c = self.typed_channel(topic, Kind::Labels)?;
+        let mut times = Vec::with_capacity(c.messages.len());
+        let mut labels = Vec::with_capacity(c.messages.len());
+        for (index, m) in c.messages.iter().enumerate() {
+            let (t, label) =
+                decode_label(&m.data).map_err(|reason| message_error(topic, index, m, &reason))?;
+            times.push(t);
+            labels.push(label);
+        }
+        LabelSequence::new(times, labels).map_err(|e| {
+            malformed(
+                topic,
+                format!("the messages do not form a valid label sequence: {e}"),
+            )
+        })
+    }
+
+    /// The only channel on `topic`.
+    fn channel(&self, topic: &str) -> Result<&StoredChannel> {
+        let mut matching = self.channels.iter().filter(|c| c.channel.topic == topic);
+        let first = matching.next().ok_or_else(|| Error::MissingTopic {
+            topic: topic.to_owned(),
+            present: self.topics(),
+        })?;
+        let more = matching.count();
+        if more > 0 {
+            return Err(malformed(
+                topic,
+                format!("the topic has {} channels; oac writes one", more + 1),
+            ));
+        }
+        Ok(first)
+    }
+
+    /// The channel on `topic`, checked to hold `kind`.
+    fn typed_channel(&self, topic: &str, kind: Kind) -> Result<&StoredChannel> {
+        let c = self.channel(topic)?;
+        let ch = &c.channel;
+        let found_kind = ch.metadata.get(KEY_KIND).map(String::as_str);
+        if found_kind != Some(kind.name()) {
+            return Err(malformed(
+                topic,
+                format!(
+                    "expected {} data (oac_kind {:?}), the channel has oac_kind {found_kind:?}",
+                    kind.name(),
+                    kind.name()
+                ),
+            ));
+        }
+        let format = ch.metadata.get(KEY_FORMAT).map(String::as_str);
+        if format != Some(FORMAT_VERSION) {
+            return Err(malformed(
+                topic,
+                format!("unsupported oac_format {format:?} (this reader knows {FORMAT_VERSION:?})"),
+            ));
+        }
+        if ch.message_encoding != MESSAGE_ENCODING {
+            return Err(malformed(
+                topic,
+                format!(
+                    "message encoding {:?}, expected {MESSAGE_ENCODING:?}",
+                    ch.message_encoding
+                ),
+            ));
+        }
+        match &ch.schema {
+            Some(s) if s.name == kind.schema_name() && s.encoding == SCHEMA_ENCODING => Ok(c),
+            Some(s) => Err(malformed(
+                topic,
+                format!(
+                    "schema {:?} ({:?}), expected {:?} ({SCHEMA_ENCODING:?})",
+                    s.name,
+                    s.encoding,
+                    kind.schema_name()
+                ),
+            )),
+            None => Err(malformed(
+                topic,
+                format!(
+                    "the channel has no schema, expected {:?}",
+                    kind.schema_name()
+                ),
+            )),
+        }
+    }
+}
+
+fn malformed(topic: &str, reason: String) -> Error {
+    Error::MalformedContent {
+        topic: topic.to_owned(),
+        reason,
+    }
+}
+
+fn message_error(topic: &str, index: usize, m: &StoredMessage, reason: &str) -> Error {
+    malformed(
+        topic,
+        format!(
+            "message {index} (sequence {}, log_time {} ns): {reason}",
+            m.sequence, m.log_time
+        ),
+    )
+}
+
+/// The `dim` metadata of a trajectory channel.
+fn trajectory_dim(topic: &str, ch: &Channel<'_>) -> Result<usize> {
+    let text = ch
+        .metadata
+        .get(KEY_DIM)
+        .ok_or_else(|| malformed(topic, format!("channel metadata lacks {KEY_DIM:?}")))?;
+    match text.parse::<usize>() {
+        Ok(dim) if dim >= 1 => Ok(dim),
+        _ => Err(malformed(
+            topic,
+            format!("metadata {KEY_DIM:?} = {text:?} is not a positive integer"),
+        )),
+    }
+}
+
+/// Decodes one `oac.TrajectorySample` message, appending to `times` and `values`.
+fn decode_sample(
+    data: &[u8],
+    dim: usize,
+    times: &mut Vec<f64>,
+    values: &mut Vec<f64>,
+) -> std::result::Result<(), String> {
+    let obj = json::parse_object(data)?;
+    let t = json::number_field(&obj, "t")?;
+    let vals = json::array_field(&obj, "values")?;
+    if vals.len() != dim {
+        return Err(format!(
+            "\"values\" holds {} numbers, the channel's dim is {dim}",
+            vals.len()
+        ));
+    }
+    let start = values.len();
+    for (i, v) in vals.iter().enumerate() {
+        match v.as_number(&format!("values[{i}]")) {
+            Ok(x) => values.push(x),
+            Err(e) => {
+                values.truncate(start);
+                return Err(e);
+            }
+        }
+    }
+    times.push(t);
+    Ok(())
+}
+
+/// Decodes one `oac.MarkerFrame` message into `frame` (one slot per marker, `None` for
+/// markers not listed) and returns its time stamp.
+fn decode_frame(
+    data: &[u8],
+    index_of: &HashMap<&str, usize>,
+    frame: &mut [Option<Point3<f64>>],
+) -> std::result::Result<f64, String> {
+    frame.fill(None);
+    let obj = json::parse_object(data)?;
+    let t = json::number_field(&obj, "t")?;
+    for (k, entry) in json::array_field(&obj, "markers")?.iter().enumerate() {
+        let json::Value::Object(entry) = entry else {
+            return Err(format!(
+                "markers[{k}] is {}, not an object",
+                entry.type_name()
+            ));
+        };
+        let name = json::string_field(entry, "name").map_err(|e| format!("markers[{k}]: {e}"))?;
+        let &slot = index_of.get(name).ok_or_else(|| {
+            format!("markers[{k}] names {name:?}, which is not in {KEY_MARKER_NAMES:?}")
+        })?;
+        let position = json::array_field(entry, "position")
+            .map_err(|e| format!("markers[{k}] ({name:?}): {e}"))?;
+        let [x, y, z] = position else {
+            return Err(format!(
+                "markers[{k}] ({name:?}): \"position\" holds {} numbers, not 3",
+                position.len()
+            ));
+        };
+        let p = Point3::new(
+            x.as_number("position[0]")?,
+            y.as_number("position[1]")?,
+            z.as_number("position[2]")?,
+        );
+        let cell = frame
+            .get_mut(slot)
+            .ok_or_else(|| format!("marker index {slot} out of range"))?;
+        if cell.replace(p).is_some() {
+            return Err(format!("marker {name:?} appears twice"));
+        }
+    }
+    Ok(t)
+}
+
+/// Decodes one `oac.Label` message.
+fn decode_label(data: &[u8]) -> std::result::Result<(f64, String), String> {
+    let obj = json::parse_object(data)?;
+    let t = json::number_field(&obj, "t")?;
+    let label = json::string_field(&obj, "label")?.to_owned();
+    Ok((t, label))
+}
+
+/// A JSON array of strings (metadata `channel_names`, `marker_names`).
+fn parse_name_list(text: &str) -> std::result::Result<Vec<String>, String> {
+    match json::parse(text.as_bytes())? {
+        json::Value::Array(items) => items
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| match v {
+                json::Value::String(s) => Ok(s),
+                other => Err(format!("[{i}] is {}, not a string", other.type_name())),
+            })
+            .collect(),
+        other => Err(format!("{}, not an array of strings", other.type_name())),
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Container verification
+// ---------------------------------------------------------------------------------------
+
+/// opcode (1) + record length (8).
+const RECORD_PREFIX_LEN: usize = 9;
+/// Footer record: prefix + summary start (8) + summary offset start (8) + summary CRC (4).
+const FOOTER_RECORD_LEN: usize = RECORD_PREFIX_LEN + 20;
+/// Data end record: prefix + data section CRC (4).
+const DATA_END_RECORD_LEN: usize = RECORD_PREFIX_LEN + 4;
+
+/// CRC-32 (IEEE 802.3, reflected, as MCAP uses) lookup table.
+const CRC_TABLE: [u32; 256] = {
+    let mut table = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+            k += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+};
+
+/// CRC-32 of `data` (the checksum of MCAP's CRC fields).
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in data {
+        c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+    }
+    !c
+}
+
+fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
+    let b = bytes.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes(b.try_into().ok()?))
+}
+
+fn le_u64(bytes: &[u8], at: usize) -> Option<u64> {
+    let b = bytes.get(at..at.checked_add(8)?)?;
+    Some(u64::from_le_bytes(b.try_into().ok()?))
+}
+
+fn file_error(reason: &str) -> Error {
+    malformed("", reason.to_owned())
+}
+
+/// Verifies both magics, the footer, the summary and data section CRCs and the record
+/// framing, before any record is parsed: every byte of the file is then covered by a
+/// checked CRC (or is a checked magic, opcode, length or CRC field).
+fn check_crcs(bytes: &[u8]) -> Result<()> {
+    // Checks the length and both magics.
+    let footer = mcap::read::footer(bytes)?;
+    let len = bytes.len();
+    let footer_start = len
+        .checked_sub(MAGIC.len() + FOOTER_RECORD_LEN)
+        .ok_or(McapError::UnexpectedEof)?;
+    if bytes.get(footer_start) != Some(&op::FOOTER)
+        || le_u64(bytes, footer_start + 1) != Some((FOOTER_RECORD_LEN - RECORD_PREFIX_LEN) as u64)
+    {
+        return Err(McapError::BadFooter.into());
+    }
+    if footer.summary_start == 0 {
+        return Err(file_error(
+            "the file has no summary section (oac files always have one)",
+        ));
+    }
+    let summary_start = usize::try_from(footer.summary_start)
+        .ok()
+        .filter(|&s| s >= MAGIC.len() + DATA_END_RECORD_LEN && s <= footer_start)
+        .ok_or(McapError::BadFooter)?;
+    if footer.summary_crc == 0 {
+        return Err(file_error(
+            "the summary section has no CRC (oac files always have one)",
+        ));
+    }
+    let summary = bytes
+        .get(summary_start..len - MAGIC.len() - 4)
+        .ok_or(McapError::BadFooter)?;
+    let calculated = crc32(summary);
+    if calculated != footer.summary_crc {
+        return Err(McapError::BadSummaryCrc {
+            saved: footer.summary_crc,
+            calculated,
+        }
+        .into());
+    }
+    // The data end record closes the data section right before the summary.
+    let data_end = summary_start - DATA_END_RECORD_LEN;
+    if bytes.get(data_end) != Some(&op::DATA_END)
+        || le_u64(bytes, data_end + 1) != Some((DATA_END_RECORD_LEN - RECORD_PREFIX_LEN) as u64)
+    {
+        return Err(file_error(
+            "no data end record right before the summary section",
+        ));
+    }
+    let saved = le_u32(bytes, data_end + RECORD_PREFIX_LEN).ok_or(McapError::UnexpectedEof)?;
+    if saved == 0 {
+        return Err(file_error(
+            "the data section has no CRC (oac files always have one)",
+        ));
+    }
+    let calculated = crc32(bytes.get(..data_end).ok_or(McapError::UnexpectedEof)?);
+    if calculated != saved {
+        return Err(McapError::BadDataCrc { saved, calculated }.into());
+    }
+    check_framing(bytes, data_end, summary_start, footer_start)
+}
+
+/// Checks that the records tile the data section (header first, chunks uncompressed and
+/// tiled by schema, channel and message records) and the summary section (summary
+/// records only), so the `mcap` parser never meets a record that overruns its container
+/// (which can make it panic).
+fn check_framing(
+    bytes: &[u8],
+    data_end: usize,
+    summary_start: usize,
+    footer_start: usize,
+) -> Result<()> {
+    let data = bytes
+        .get(MAGIC.len()..data_end)
+        .ok_or(McapError::UnexpectedEof)?;
+    let mut first = true;
+    walk_records(data, "data section", |opcode, body| {
+        match (first, opcode) {
+            (true, op::HEADER) => {}
+            (true, _) => return Err(file_error("the first record is not a header")),
+            (false, op::HEADER | op::FOOTER | op::DATA_END) => {
+                return Err(file_error(&format!(
+                    "a misplaced record (opcode {opcode:#04x}) in the data section"
+                )))
+            }
+            (false, op::CHUNK) => check_chunk(body)?,
+            (false, _) => {}
+        }
+        first = false;
+        Ok(())
+    })?;
+    if first {
+        return Err(file_error("the data section has no header record"));
+    }
+    let summary = bytes
+        .get(summary_start..footer_start)
+        .ok_or(McapError::BadFooter)?;
+    walk_records(summary, "summary section", |opcode, _| match opcode {
+        op::SCHEMA
+        | op::CHANNEL
+        | op::STATISTICS
+        | op::CHUNK_INDEX
+        | op::ATTACHMENT_INDEX
+        | op::METADATA_INDEX
+        | op::SUMMARY_OFFSET
+        | 0x80..=0xFF => Ok(()),
+        _ => Err(file_error(&format!(
+            "a record with opcode {opcode:#04x} in the summary section"
+        ))),
+    })
+}
+
+/// Checks one chunk record body: uncompressed, its records tile its data exactly.
+fn check_chunk(body: &[u8]) -> Result<()> {
+    // start time (8), end time (8), uncompressed size (8), CRC (4), compression (4 + n),
+    // compressed size (8), records.
+    let bad = || file_error("a chunk record with an inconsistent header");
+    let name_len = le_u32(body, 28)
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or_else(bad)?;
+    let name_end = 32usize.checked_add(name_len).ok_or_else(bad)?;
+    let name = body.get(32..name_end).ok_or_else(bad)?;
+    if !name.is_empty() {
+        return Err(
+            McapError::UnsupportedCompression(String::from_utf8_lossy(name).into_owned()).into(),
+        );
+    }
+    let uncompressed_size = le_u64(body, 16).ok_or_else(bad)?;
+    let compressed_size = le_u64(body, name_end).ok_or_else(bad)?;
+    if uncompressed_size != compressed_size {
+        return Err(bad());
+    }
+    let records_start = name_end + 8;
+    let records = usize::try_from(compressed_size)
+        .ok()
+        .and_then(|n| records_start.checked_add(n))
+        .and_then(|end| body.get(records_start..end))
+        .ok_or_else(bad)?;
+    walk_records(records, "chunk", |opcode, _| match opcode {
+        op::SCHEMA | op::CHANNEL | op::MESSAGE => Ok(()),
+        _ => Err(file_error(&format!(
+            "a record with opcode {opcode:#04x} inside a chunk"
+        ))),
+    })
+}
+
+/// Calls `visit(opcode, body)` for each record of `region`, which the records must tile
+/// exactly.
+fn walk_records(
+    region: &[u8],
+    what: &str,
+    mut visit: impl FnMut(u8, &[u8]) -> Result<()>,
+) -> Result<()> {
+    let mut pos = 0;
+    while let Some(&opcode) = region.get(pos) {
+        let body_start = pos + RECORD_PREFIX_LEN;
+        let body = le_u64(region, pos + 1)
+            .and_then(|len| usize::try_from(len).ok())
+            .and_then(|len| body_start.checked_add(len))
+            .and_then(|end| region.get(body_start..end))
+            .ok_or_else(|| {
+                file_error(&format!(
+                    "a record (opcode {opcode:#04x}) runs past the end of its {what}"
+                ))
+            })?;
+        visit(opcode, body)?;
+        pos = body_start + body.len();
+    }
+    Ok(())
+}
+
+/// Where in the file a record was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Section {
+    BeforeHeader,
+    Data,
+    Summary,
+    Done,
+}
+
+/// What a pass over all records collected.
+struct Scan {
+    section: Section,
+    accumulator: ChannelAccumulator<'static>,
+    channel_ids: BTreeSet<u16>,
+    messages: HashMap<u16, Vec<StoredMessage>>,
+    stats: Option<records::Statistics>,
+}
+
+/// Reads every record from start to end (chunks unpacked) with the `mcap` crate's linear
+/// reader, checking chunk, data and summary CRCs, the end magic and that nothing follows.
+fn scan_records(bytes: &[u8]) -> Result<Scan> {
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_check_finishes_after_end_magic(true)
+            .with_record_length_limit(bytes.len()),
+    );
+    let mut scan = Scan {
+        section: Section::BeforeHeader,
+        accumulator: ChannelAccumulator::default(),
+        channel_ids: BTreeSet::new(),
+        messages: HashMap::new(),
+        stats: None,
+    };
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        match event? {
+            LinearReadEvent::ReadRequest(need) => {
+                let (head, tail) = rest.split_at(need.min(rest.len()));
+                reader.insert(head.len()).copy_from_slice(head);
+                reader.notify_read(head.len());
+                rest = tail;
+            }
+            LinearReadEvent::Record { opcode, data } => scan.record(opcode, data)?,
+        }
+    }
+    if scan.section != Section::Done {
+        return Err(McapError::BadFooter.into());
+    }
+    Ok(scan)
+}
+
+impl Scan {
+    fn record(&mut self, opcode: u8, data: &[u8]) -> Result<()> {
+        if self.section == Section::BeforeHeader && opcode != op::HEADER {
+            return Err(file_error("the first record is not a header"));
+        }
+        match opcode {
+            op::HEADER => {
+                if self.section != Section::BeforeHeader {
+                    return Err(file_error("a second header record"));
+                }
+                mcap::parse_record(opcode, data)?;
+                self.section = Section::Data;
+            }
+            op::SCHEMA => {
+                if let Record::Schema { header, data } = mcap::parse_record(opcode, data)? {
+                    self.accumulator.add_schema_from_slice(header, &data)?;
+                }
+            }
+            op::CHANNEL => {
+                if let Record::Channel(channel) = mcap::parse_record(opcode, data)? {
+                    self.channel_ids.insert(channel.id);
+                    self.accumulator.add_channel(channel)?;
+                }
+            }
+            op::MESSAGE => {
+                if self.section != Section::Data {
+                    return Err(file_error("a message record outside the data section"));
+                }
+                if let Record::Message { header, data } = mcap::parse_record(opcode, data)? {
+                    if self.accumulator.get(header.channel_id).is_none() {
+                        return Err(
+                            McapError::UnknownChannel(header.sequence, header.channel_id).into(),
+                        );
+                    }
+                    self.messages
+                        .entry(header.channel_id)
+                        .or_default()
+                        .push(StoredMessage {
+                            sequence: header.sequence,
+                            log_time: header.log_time,
+                            data: data.into_owned(),
+                        });
+                }
+            }
+            op::DATA_END => {
+                if self.section != Section::Data {
+                    return Err(file_error("a misplaced data end record"));
+                }
+                self.section = Section::Summary;
+            }
+            op::STATISTICS => {
+                if self.section != Section::Summary || self.stats.is_some() {
+                    return Err(file_error("a misplaced or repeated statistics record"));
+                }
+                if let Record::Statistics(stats) = mcap::parse_record(opcode, data)? {
+                    self.stats = Some(stats);
+                }
+            }
+            op::FOOTER => {
+                if self.section != Section::Summary {
+                    return Err(file_error("a footer before the data end record"));
+                }
+                self.section = Section::Done;
+            }
+            // Indexes, summary offsets, attachments, metadata and unknown records carry
+            // nothing this reader needs; the CRCs already cover them.
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Checks the summary (read through the footer) against the records read, and builds
+    /// the reader.
+    fn check_summary(mut self, bytes: &[u8]) -> Result<McapReader> {
+        let summary = mcap::Summary::read(bytes)?.ok_or_else(|| {
+            file_error("the file has no summary section (oac files always have one)")
+        })?;
+        let stats = summary
+            .stats
+            .as_ref()
+            .ok_or_else(|| file_error("the summary has no statistics record"))?;
+        if self.stats.as_ref() != Some(stats) {
+            return Err(file_error(
+                "the statistics found by the footer differ from those read in order",
+            ));
+        }
+        if summary.channels.len() != self.channel_ids.len()
+            || usize::try_from(stats.channel_count).ok() != Some(self.channel_ids.len())
+        {
+            return Err(file_error(&format!(
+                "{} channels read, the summary lists {} and counts {}",
+                self.channel_ids.len(),
+                summary.channels.len(),
+                stats.channel_count
+            )));
+        }
+        let total: usize = self.messages.values().map(Vec::len).sum();
+        if u64::try_from(total).ok() != Some(stats.message_count) {
+            return Err(file_error(&format!(
+                "{total} messages read, the statistics count {}",
+                stats.message_count
+            )));
+        }
+        if let Some(id) = stats
+            .channel_message_counts
+            .keys()
+            .find(|id| !self.channel_ids.contains(id))
+        {
+            return Err(file_error(&format!(
+                "the statistics count messages of unknown channel {id}"
+            )));
+        }
+        let mut channels = Vec::with_capacity(self.channel_ids.len());
+        for &id in &self.channel_ids {
+            let channel = self
+                .accumulator
+                .get(id)
+                .ok_or(McapError::UnknownChannel(0, id))?;
+            if summary.channels.get(&id) != Some(&channel) {
+                return Err(file_error(&format!(
+                    "channel {id} ({:?}) differs between data and summary",
+                    channel.topic
+                )));
+            }
+            let messages = self.messages.remove(&id).unwrap_or_default();
+            let counted = stats.channel_message_counts.get(&id).copied().unwrap_or(0);
+            if u64::try_from(messages.len()).ok() != Some(counted) {
+                return Err(malformed(
+                    &channel.topic,
+                    format!(
+                        "{} messages read, the statistics count {counted}",
+                        messages.len()
+                    ),
+                ));
+            }
+            channels.push(StoredChannel { channel, messages });
+        }
+        Ok(McapReader { channels })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// JSON
+// ---------------------------------------------------------------------------------------
+
+/// A small strict JSON parser (RFC 8259) that parses numbers with the standard library's
+/// correctly rounded `f64` parser, so the shortest representations `serde_json` writes
+/// read back bit-identically (serde_json's own parser is exact only with its
+/// `float_roundtrip` feature). Strings are decoded by serde_json.
+mod json {
+    use std::collections::BTreeSet;
+
+    /// Nesting deeper than this is rejected (no stack overflow on hostile input).
+    const MAX_DEPTH: usize = 64;
+
+    /// A parsed JSON value; objects keep their member order.
+    #[derive(Debug, Clone, PartialEq)]
+    pub(super) enum Value {
+        Null,
+        Bool(bool),
+        Number(f64),
+        String(String),
+        Array(Vec<Value>),
+        Object(Vec<(String, Value)>),
+    }
+
+    type Res<T> = std::result::Result<T, String>;
+
+    impl Value {
+        pub(super) fn type_name(&self) -> &'static str {
+            match self {
+                Value::Null => "null",
+                Value::Bool(_) => "a boolean",
+                Value::Number(_) => "a number",
+                Value::String(_) => "a string",
+                Value::Array(_) => "an array",
+                Value::Object(_) => "an object",
+            }
+        }
+
+        pub(super) fn as_number(&self, what: &str) -> Res<f64> {
+            match self {
+                Value::Number(x) => Ok(*x),
+                other => Err(format!("{what} is {}, not a number", other.type_name())),
+            }
+        }
+    }
+
+    /// Parses one JSON document.
+    pub(super) fn parse(bytes: &[u8]) -> Res<Value> {
+        let text = std::str::from_utf8(bytes).map_err(|e| format!("not UTF-8: {e}"))?;
+        let mut p = Parser { text, pos: 0 };
+        p.skip_ws();
+        let v = p.value(0)?;
+        p.skip_ws();
+        if p.pos != text.len() {
+            return Err(format!("trailing characters at byte {}", p.pos));
+        }
+        Ok(v)
+    }
+
+    /// Parses a JSON document that must be an object.
+    pub(super) fn parse_object(bytes: &[u8]) -> Res<Vec<(String, Value)>> {
+        match parse(bytes).map_err(|e| format!("invalid JSON: {e}"))? {
+            Value::Object(members) => Ok(members),
+            other => Err(format!(
+                "the message is {}, not an object",
+                other.type_name()
+            )),
+        }
+    }
+
+    fn field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a Value> {
+        obj.iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v)
+            .ok_or_else(|| format!("missing field {key:?}"))
+    }
+
+    pub(super) fn number_field(obj: &[(String, Value)], key: &str) -> Res<f64> {
+        field(obj, key)?.as_number(&format!("{key:?}"))
+    }
+
+    pub(super) fn string_field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a str> {
+        match field(obj, key)? {
+            Value::String(s) => Ok(s),
+            other => Err(format!("{key:?} is {}, not a string", other.type_name())),
+        }
+    }
+
+    pub(super) fn array_field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a [Value]> {
+        match field(obj, key)? {
+            Value::Array(items) => Ok(items),
+            other => Err(format!("{key:?} is {}, not an array", other.type_name())),
+        }
+    }
+
+    struct Parser<'a> {
+        text: &'a str,
+        pos: usize,
+    }
+
+    impl Parser<'_> {
+        fn peek(&self) -> Option<u8> {
+            self.text.as_bytes().get(self.pos).copied()
+        }
+
+        fn skip_ws(&mut self) {
+            while matches!(self.peek(), Some(b' ' | b'\t' | b'\n' | b'\r')) {
+                self.pos += 1;
+            }
+        }
+
+        fn expect(&mut self, c: u8) -> Res<()> {
+            if self.peek() == Some(c) {
+                self.pos += 1;
+                Ok(())
+            } else {
+                Err(format!("expected '{}' at byte {}", char::from(c), self.pos))
+            }
+        }
+
+        fn value(&mut self, depth: usize) -> Res<Value> {
+            if depth > MAX_DEPTH {
+                return Err(format!(
+                    "nesting deeper than {MAX_DEPTH} at byte {}",
+                    self.pos
+                ));
+            }
+            match self.peek() {
+                Some(b'{') => self.object(depth),
+                Some(b'[') => self.array(depth),
+                Some(b'"') => self.string().map(Value::String),
+                Some(b'-' | b'0'..=b'9') => self.number().map(Value::Number),
+                Some(b't') => self.literal("true", Value::Bool(true)),
+                Some(b'f') => self.literal("false", Value::Bool(false)),
+                Some(b'n') => self.literal("null", Value::Null),
+                Some(_) => Err(format!("unexpected character at byte {}", self.pos)),
+                None => Err("unexpected end of input".to_owned()),
+            }
+        }
+
+        fn literal(&mut self, word: &str, v: Value) -> Res<Value> {
+            if self
+                .text
+                .as_bytes()
+                .get(self.pos..)
+                .is_some_and(|rest| rest.starts_with(word.as_bytes()))
+            {
+                self.pos += word.len();
+                Ok(v)
+            } else {
+                Err(format!("invalid literal at byte {}", self.pos))
+            }
+        }
+
+        fn object(&mut self, depth: usize) -> Res<Value> {
+            self.expect(b'{')?;
+            let mut members = Vec::new();
+            let mut keys = BTreeSet::new();
+            self.skip_ws();
+            if self.peek() == Some(b'}') {
+                self.pos += 1;
+                return Ok(Value::Object(members));
+            }
+            loop {
+                self.skip_ws();
+                let at = self.pos;
+                let key = self.string()?;
+                if !keys.insert(key.clone()) {
+                    return Err(format!("duplicate key {key:?} at byte {at}"));
+                }
+                self.skip_ws();
+                self.expect(b':')?;
+                self.skip_ws();
+                let v = self.value(depth + 1)?;
+                members.push((key, v));
+                self.skip_ws();
+                match self.peek() {
+                    Some(b',') => self.pos += 1,
+                    Some(b'}') => {
+                        self.pos += 1;
+                        return Ok(Value::Object(members));
+                    }
+                    _ => return Err(format!("expected ',' or '}}' at byte {}", self.pos)),
+                }
+            }
+        }
+
+        fn array(&mut self, depth: usize) -> Res<Value> {
+            self.expect(b'[')?;
+            let mut items = Vec::new();
+            self.skip_ws();
+            if self.peek() == Some(b']') {
+                self.pos += 1;
+                return Ok(Value::Array(items));
+            }
+            loop {
+                self.skip_ws();
+                items.push(self.value(depth + 1)?);
+                self.skip_ws();
+                match self.peek() {
+                    Some(b',') => self.pos += 1,
+                    Some(b']') => {
+                        self.pos += 1;
+                        return Ok(Value::Array(items));
+                    }
+                    _ => return Err(format!("expected ',' or ']' at byte {}", self.pos)),
+                }
+            }
+        }
+
+        fn string(&mut self) -> Res<String> {
+            let start = self.pos;
+            self.expect(b'"')?;
+            let bytes = self.text.as_bytes();
+            let mut escaped = false;
+            loop {
+                match bytes.get(self.pos) {
+                    None => return Err(format!("unterminated string from byte {start}")),
+                    Some(b'"') => break,
+                    Some(b'\\') => {
+                        escaped = true;
+                        self.pos += 2;
+                    }
+                    Some(&c) if c < 0x20 => {
+                        return Err(format!("control character in string at byte {}", self.pos))
+                    }
+                    Some(_) => self.pos += 1,
+                }
+            }
+            self.pos += 1;
+            // Both ends are ASCII quotes, hence char boundaries.
+            let raw = self
+                .text
+                .get(start..self.pos)
+                .ok_or_else(|| format!("invalid string from byte {start}"))?;
+            if escaped {
+                serde_json::from_str(raw)
+                    .map_err(|e| format!("invalid string from byte {start}: {e}"))
+            } else {
+                Ok(raw[1..raw.len() - 1].to_owned())
+            }
+        }
+
+        fn digits(&mut self) -> usize {
+            let from = self.pos;
+            while matches!(self.peek(), Some(b'0'..=b'9')) {
+                self.pos += 1;
+            }
+            self.pos - from
+        }
+
+        fn number(&mut self) -> Res<f64> {
+            let start = self.pos;
+            if self.peek() == Some(b'-') {
+                self.pos += 1;
+            }
+            match self.peek() {
+                Some(b'0') => self.pos += 1,
+                Some(b'1'..=b'9') => {
+                    self.digits();
+                }
+                _ => return Err(format!("invalid number at byte {start}")),
+            }
+            if self.peek() == Some(b'.') {
+                self.pos += 1;
+                if self.digits() == 0 {
+                    return Err(format!("invalid number at byte {start}"));
+                }
+            }
+            if matches!(self.peek(), Some(b'e' | b'E')) {
+                self.pos += 1;
+                if matches!(self.peek(), Some(b'+' | b'-')) {
+                    self.pos += 1;
+                }
+                if self.digits() == 0 {
+                    return Err(format!("invalid number at byte {start}"));
+                }
+            }
+            let text = &self.text[start..self.pos];
+            match text.parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(format!("number {text} at byte {start} is out of range")),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::json::{parse, Value};
+    use super::*;
+
+    #[test]
+    fn crc32_known_answer() {
+        // The CRC-32 check value of "123456789" (e.g. the catalogue of parametrised CRC
+        // algorithms, CRC-32/ISO-HDLC).
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+    }
+
+    #[test]
+    fn log_time_mapping() {
+        assert_eq!(log_time_ns(1.5, 0.0), 1_500_000_000);
+        assert_eq!(log_time_ns(-1.0, 0.0), 0);
+        assert_eq!(log_time_ns(-1.0, -2.0), 1_000_000_000);
+        assert_eq!(log_time_ns(1e300, 0.0), u64::MAX);
+        assert_eq!(log_time_ns(0.1e-9, 0.0), 0);
+        assert_eq!(log_time_ns(0.6e-9, 0.0), 1);
+    }
+
+    #[test]
+    fn json_parser_accepts_json_and_rejects_the_rest() {
+        let v = parse(br#" {"a": [1, -2.5e3, true, false, null], "b": "x\"\u00e9\n", "c": {}} "#)
+            .unwrap();
+        let Value::Object(m) = v else {
+            panic!("not an object")
+        };
+        assert_eq!(
+            m[0].1,
+            Value::Array(vec![
+                Value::Number(1.0),
+                Value::Number(-2500.0),
+                Value::Bool(true),
+                Value::Bool(false),
+                Value::Null
+            ])
+        );
+        assert_eq!(m[1].1, Value::String("x\"é\n".into()));
+        for bad in [
+            "",
+            "01",
+            "1.",
+            ".5",
+            "-",
+            "1e",
+            "+1",
+            "[1,]",
+            "{\"a\":1,}",
+            "{\"a\":1 \"b\":2}",
+            "{\"a\":1,\"a\":2}",
+            "\"abc",
+            "\"a\u{1}b\"",
+            "\"\\x\"",
+            "tru",
+            "nul",
+            "1 2",
+            "1e400",
+            "NaN",
+            "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]",
+        ] {
+            assert!(parse(bad.as_bytes()).is_err(), "accepted {bad:?}");
+        }
+        assert!(parse(&[b'"', 0xff, b'"']).is_err());
+    }
+
+    #[test]
+    fn json_numbers_round_trip_bit_exactly() {
+        // Random bit patterns: serde_json writes them exactly, but its default parser
+        // (without `float_roundtrip`) reads about 30 % of them back 1 ulp off.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..20_000 {
+            // xorshift64*: arbitrary bit patterns, all exponents.
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            let x = f64::from_bits(state.wrapping_mul(0x2545_F491_4F6C_DD1D));
+            if !x.is_finite() {
+                continue;
+            }
+            let text = serde_json::to_string(&x).unwrap();
+            match parse(text.as_bytes()).unwrap() {
+                Value::Number(y) => assert_eq!(y.to_bits(), x.to_bits(), "{text}"),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}
