@@ -141,6 +141,38 @@ pub fn generate_one(
     }
 }
 
+/// The dataset `name` in `out_dir`, generated now unless a dataset with a valid
+/// manifest of the same seed and version is already there (files re-hashed, so an
+/// edited or truncated file triggers regeneration). This is how `cargo xtask eval`
+/// generates its default datasets on demand.
+pub fn ensure(
+    name: &str,
+    generate: crate::registry::GenFn,
+    out_dir: &Path,
+    seed: u64,
+) -> Result<Manifest> {
+    let dir = out_dir.join(name);
+    if let Ok(text) = std::fs::read_to_string(dir.join("manifest.json")) {
+        if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
+            let current = m.seed == seed
+                && m.version == env!("CARGO_PKG_VERSION")
+                && hash_files(&dir).is_ok_and(|files| files == m.files);
+            if current {
+                return Ok(m);
+            }
+        }
+    }
+    generate_one(name, generate, out_dir, seed)
+}
+
+/// A fingerprint of a manifest (FNV-1a of its JSON) for evaluation reports.
+pub fn manifest_hash(m: &Manifest) -> Result<String> {
+    Ok(format!(
+        "{:016x}",
+        fnv1a64(serde_json::to_string(m)?.as_bytes())
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,5 +219,23 @@ mod tests {
             "seed 4"
         );
         assert!(out.path().join("toy/manifest.json").exists());
+    }
+
+    #[test]
+    fn ensure_reuses_current_datasets_and_regenerates_stale_ones() {
+        let out = tempfile::tempdir().unwrap();
+        let m = ensure("toy", toy, out.path(), 3).unwrap();
+        let a = out.path().join("toy/a.txt");
+        // Reused while the content is unchanged (rewriting identical bytes is fine)...
+        std::fs::write(out.path().join("toy/sub/b.txt"), "b").unwrap();
+        assert_eq!(ensure("toy", toy, out.path(), 3).unwrap(), m);
+        // ...an edited file is noticed and regenerated...
+        std::fs::write(&a, "edited").unwrap();
+        ensure("toy", toy, out.path(), 3).unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "seed 3");
+        // ...and another seed regenerates.
+        let m5 = ensure("toy", toy, out.path(), 5).unwrap();
+        assert_eq!(m5.seed, 5);
+        assert_ne!(manifest_hash(&m5).unwrap(), manifest_hash(&m).unwrap());
     }
 }

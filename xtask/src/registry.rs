@@ -23,6 +23,23 @@ pub struct EvalContext {
     pub git_commit: String,
 }
 
+impl EvalContext {
+    /// The default dataset `name`, generated on demand into `datasets/generated/`
+    /// with this context's seed (see [`crate::gen::ensure`]); returns its directory
+    /// and manifest, whose hash the report records.
+    pub fn dataset(&self, name: &str) -> Result<(PathBuf, crate::gen::Manifest)> {
+        let Some(d) = DATASETS.iter().find(|d| d.name == name) else {
+            bail!("no dataset named {name:?}");
+        };
+        let Some(generate) = d.generate else {
+            bail!("dataset {name} is not implemented yet (issue #{})", d.issue);
+        };
+        let out = self.root.join("datasets").join("generated");
+        let manifest = crate::gen::ensure(name, generate, &out, self.seed)?;
+        Ok((out.join(name), manifest))
+    }
+}
+
 /// An evaluation protocol: runs a paper's experiments and returns its report.
 pub type EvalFn = fn(&EvalContext) -> Result<Report>;
 
@@ -209,6 +226,21 @@ mod tests {
         assert_eq!(select_papers("phmm").unwrap().len(), 2);
         assert!(select_papers("99").is_err());
         assert!(select_datasets("nope").is_err());
+    }
+
+    #[test]
+    fn unimplemented_datasets_say_so() {
+        let ctx = EvalContext {
+            root: PathBuf::from("/nonexistent"),
+            quick: true,
+            seed: 1,
+            git_commit: "x".into(),
+        };
+        if let Some(d) = DATASETS.iter().find(|d| d.generate.is_none()) {
+            let err = ctx.dataset(d.name).unwrap_err().to_string();
+            assert!(err.contains("not implemented yet"), "{err}");
+        }
+        assert!(ctx.dataset("nope").is_err());
     }
 
     #[test]

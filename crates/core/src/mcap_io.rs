@@ -42,7 +42,8 @@
 //! Values are in SI units (positions in metres). A marker missing in a frame is
 //! **omitted** from that frame's `markers` list (so every message matches its schema);
 //! present markers are listed in `marker_names` order. Floating-point numbers are written
-//! in their shortest round-trip form and parsed exactly, so a round trip is bit-identical.
+//! in their shortest round-trip form and read back exactly (serde_json with its
+//! `float_roundtrip` feature), so a round trip is bit-identical.
 //! A message's `sequence` is its index within its topic, from 0.
 //!
 //! # Time
@@ -73,9 +74,11 @@
 //! checked, requires schemas and channels repeated in the summary to match, and requires
 //! the statistics found through the footer to count exactly the messages read, per
 //! channel. Each `read_*` checks the channel's `oac_kind`, `oac_format`, schema name and
-//! encodings ([`Error::MalformedContent`] otherwise), parses every message (errors name
-//! the topic and the message index), and validates the result through the type's
-//! constructor (finite, strictly increasing time stamps; dimensions).
+//! encodings ([`Error::MalformedContent`] otherwise), parses every message with
+//! serde_json (one JSON object, no repeated keys, the fields above with the right types,
+//! numbers in `f64` range; other fields are ignored; errors name the topic and the message
+//! index), and validates the result through the type's constructor (finite, strictly
+//! increasing time stamps; dimensions).
 //!
 //! # Limitations
 //!
@@ -99,7 +102,9 @@ use mcap::records::{self, op, MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{Channel, McapError, WriteOptions, MAGIC};
 use nalgebra::Point3;
-use serde::Serialize;
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Number, Value};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::ffi::OsString;
 use std::fmt;
@@ -466,7 +471,7 @@ impl<W: Write + Seek> McapWriter<W> {
                     got: names.len(),
                 });
             }
-            if let Some(name) = first_duplicate(names.iter().copied()) {
+            if let Some(name) = first_duplicate(names) {
                 return Err(Error::DuplicateName {
                     what: "trajectory channel names",
                     name: name.to_owned(),
@@ -667,9 +672,10 @@ impl<W: Write + Seek> fmt::Debug for McapWriter<W> {
     }
 }
 
-fn first_duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+/// The first name that occurs a second time in `names`.
+fn first_duplicate<'a>(names: &[&'a str]) -> Option<&'a str> {
     let mut seen = BTreeSet::new();
-    names.into_iter().find(|&n| !seen.insert(n))
+    names.iter().copied().find(|&n| !seen.insert(n))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -953,31 +959,29 @@ fn trajectory_dim(topic: &str, ch: &Channel<'_>) -> Result<usize> {
     }
 }
 
+/// Result of decoding one message; the error is the reason, without topic or index.
+type Decoded<T> = std::result::Result<T, String>;
+
 /// Decodes one `oac.TrajectorySample` message, appending to `times` and `values`.
+///
+/// On error `values` may hold part of the sample; the caller then gives up the topic.
 fn decode_sample(
     data: &[u8],
     dim: usize,
     times: &mut Vec<f64>,
     values: &mut Vec<f64>,
-) -> std::result::Result<(), String> {
-    let obj = json::parse_object(data)?;
-    let t = json::number_field(&obj, "t")?;
-    let vals = json::array_field(&obj, "values")?;
+) -> Decoded<()> {
+    let obj = parse_object(data)?;
+    let t = number_field(&obj, "t")?;
+    let vals = array_field(&obj, "values")?;
     if vals.len() != dim {
         return Err(format!(
             "\"values\" holds {} numbers, the channel's dim is {dim}",
             vals.len()
         ));
     }
-    let start = values.len();
     for (i, v) in vals.iter().enumerate() {
-        match v.as_number(&format!("values[{i}]")) {
-            Ok(x) => values.push(x),
-            Err(e) => {
-                values.truncate(start);
-                return Err(e);
-            }
-        }
+        values.push(number(v, format_args!("values[{i}]"))?);
     }
     times.push(t);
     Ok(())
@@ -989,34 +993,28 @@ fn decode_frame(
     data: &[u8],
     index_of: &HashMap<&str, usize>,
     frame: &mut [Option<Point3<f64>>],
-) -> std::result::Result<f64, String> {
+) -> Decoded<f64> {
     frame.fill(None);
-    let obj = json::parse_object(data)?;
-    let t = json::number_field(&obj, "t")?;
-    for (k, entry) in json::array_field(&obj, "markers")?.iter().enumerate() {
-        let json::Value::Object(entry) = entry else {
-            return Err(format!(
-                "markers[{k}] is {}, not an object",
-                entry.type_name()
-            ));
-        };
-        let name = json::string_field(entry, "name").map_err(|e| format!("markers[{k}]: {e}"))?;
+    let obj = parse_object(data)?;
+    let t = number_field(&obj, "t")?;
+    for (k, entry) in array_field(&obj, "markers")?.iter().enumerate() {
+        let entry = entry
+            .as_object()
+            .ok_or_else(|| format!("markers[{k}] is {}, not an object", type_name(entry)))?;
+        let name = string_field(entry, "name").map_err(|e| format!("markers[{k}]: {e}"))?;
         let &slot = index_of.get(name).ok_or_else(|| {
             format!("markers[{k}] names {name:?}, which is not in {KEY_MARKER_NAMES:?}")
         })?;
-        let position = json::array_field(entry, "position")
-            .map_err(|e| format!("markers[{k}] ({name:?}): {e}"))?;
+        let position =
+            array_field(entry, "position").map_err(|e| format!("markers[{k}] ({name:?}): {e}"))?;
         let [x, y, z] = position else {
             return Err(format!(
                 "markers[{k}] ({name:?}): \"position\" holds {} numbers, not 3",
                 position.len()
             ));
         };
-        let p = Point3::new(
-            x.as_number("position[0]")?,
-            y.as_number("position[1]")?,
-            z.as_number("position[2]")?,
-        );
+        let coord = |v, i| number(v, format_args!("markers[{k}] ({name:?}): position[{i}]"));
+        let p = Point3::new(coord(x, 0)?, coord(y, 1)?, coord(z, 2)?);
         let cell = frame
             .get_mut(slot)
             .ok_or_else(|| format!("marker index {slot} out of range"))?;
@@ -1028,25 +1026,149 @@ fn decode_frame(
 }
 
 /// Decodes one `oac.Label` message.
-fn decode_label(data: &[u8]) -> std::result::Result<(f64, String), String> {
-    let obj = json::parse_object(data)?;
-    let t = json::number_field(&obj, "t")?;
-    let label = json::string_field(&obj, "label")?.to_owned();
+fn decode_label(data: &[u8]) -> Decoded<(f64, String)> {
+    let obj = parse_object(data)?;
+    let t = number_field(&obj, "t")?;
+    let label = string_field(&obj, "label")?.to_owned();
     Ok((t, label))
 }
 
 /// A JSON array of strings (metadata `channel_names`, `marker_names`).
-fn parse_name_list(text: &str) -> std::result::Result<Vec<String>, String> {
-    match json::parse(text.as_bytes())? {
-        json::Value::Array(items) => items
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| match v {
-                json::Value::String(s) => Ok(s),
-                other => Err(format!("[{i}] is {}, not a string", other.type_name())),
-            })
-            .collect(),
-        other => Err(format!("{}, not an array of strings", other.type_name())),
+fn parse_name_list(text: &str) -> Decoded<Vec<String>> {
+    serde_json::from_str(text).map_err(|e| e.to_string())
+}
+
+/// Parses a message, which must be one JSON object (no duplicate keys at any level).
+fn parse_object(data: &[u8]) -> Decoded<Map<String, Value>> {
+    let StrictValue(value) =
+        serde_json::from_slice(data).map_err(|e| format!("invalid JSON: {e}"))?;
+    match value {
+        Value::Object(members) => Ok(members),
+        other => Err(format!(
+            "the message is {}, not an object",
+            type_name(&other)
+        )),
+    }
+}
+
+/// How an error message names the JSON type of `v`.
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+/// The member `key` of `obj`.
+fn field<'a>(obj: &'a Map<String, Value>, key: &str) -> Decoded<&'a Value> {
+    obj.get(key).ok_or_else(|| format!("missing field {key:?}"))
+}
+
+/// `v` as a number; `what` names it in the error.
+fn number(v: &Value, what: fmt::Arguments<'_>) -> Decoded<f64> {
+    v.as_f64()
+        .ok_or_else(|| format!("{what} is {}, not a number", type_name(v)))
+}
+
+/// The member `key` of `obj`, which must be a number.
+fn number_field(obj: &Map<String, Value>, key: &str) -> Decoded<f64> {
+    number(field(obj, key)?, format_args!("{key:?}"))
+}
+
+/// The member `key` of `obj`, which must be a string.
+fn string_field<'a>(obj: &'a Map<String, Value>, key: &str) -> Decoded<&'a str> {
+    let v = field(obj, key)?;
+    v.as_str()
+        .ok_or_else(|| format!("{key:?} is {}, not a string", type_name(v)))
+}
+
+/// The member `key` of `obj`, which must be an array.
+fn array_field<'a>(obj: &'a Map<String, Value>, key: &str) -> Decoded<&'a [Value]> {
+    let v = field(obj, key)?;
+    v.as_array()
+        .map(Vec::as_slice)
+        .ok_or_else(|| format!("{key:?} is {}, not an array", type_name(v)))
+}
+
+/// A [`Value`] deserialized like serde_json's own, except that an object with a repeated
+/// key is an error (serde_json's `Value` silently keeps the last one).
+struct StrictValue(Value);
+
+impl<'de> Deserialize<'de> for StrictValue {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor)
+    }
+}
+
+/// Builds a [`StrictValue`] from whatever serde_json parses.
+struct StrictVisitor;
+
+impl<'de> Visitor<'de> for StrictVisitor {
+    type Value = StrictValue;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_unit<E>(self) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(Value::Null))
+    }
+
+    fn visit_bool<E>(self, b: bool) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(Value::Bool(b)))
+    }
+
+    fn visit_i64<E>(self, n: i64) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(n.into()))
+    }
+
+    fn visit_u64<E>(self, n: u64) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(n.into()))
+    }
+
+    fn visit_f64<E: de::Error>(self, x: f64) -> std::result::Result<StrictValue, E> {
+        // serde_json rejects out-of-range numbers itself; this only guards the invariant.
+        Number::from_f64(x)
+            .map(|n| StrictValue(Value::Number(n)))
+            .ok_or_else(|| E::custom(format_args!("non-finite number {x}")))
+    }
+
+    fn visit_str<E>(self, s: &str) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(Value::String(s.to_owned())))
+    }
+
+    fn visit_string<E>(self, s: String) -> std::result::Result<StrictValue, E> {
+        Ok(StrictValue(Value::String(s)))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<StrictValue, A::Error> {
+        let mut items = Vec::new();
+        while let Some(StrictValue(v)) = seq.next_element()? {
+            items.push(v);
+        }
+        Ok(StrictValue(Value::Array(items)))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<StrictValue, A::Error> {
+        let mut members = Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if members.contains_key(&key) {
+                return Err(de::Error::custom(format_args!("duplicate key {key:?}")));
+            }
+            let StrictValue(v) = map.next_value()?;
+            members.insert(key, v);
+        }
+        Ok(StrictValue(Value::Object(members)))
     }
 }
 
@@ -1101,8 +1223,9 @@ fn le_u64(bytes: &[u8], at: usize) -> Option<u64> {
     Some(u64::from_le_bytes(b.try_into().ok()?))
 }
 
-fn file_error(reason: &str) -> Error {
-    malformed("", reason.to_owned())
+/// A problem of the file as a whole (not of one topic).
+fn file_error(reason: impl Into<String>) -> Error {
+    malformed("", reason.into())
 }
 
 /// Verifies both magics, the footer, the summary and data section CRCs and the record
@@ -1186,7 +1309,7 @@ fn check_framing(
             (true, op::HEADER) => {}
             (true, _) => return Err(file_error("the first record is not a header")),
             (false, op::HEADER | op::FOOTER | op::DATA_END) => {
-                return Err(file_error(&format!(
+                return Err(file_error(format!(
                     "a misplaced record (opcode {opcode:#04x}) in the data section"
                 )))
             }
@@ -1211,7 +1334,7 @@ fn check_framing(
         | op::METADATA_INDEX
         | op::SUMMARY_OFFSET
         | 0x80..=0xFF => Ok(()),
-        _ => Err(file_error(&format!(
+        _ => Err(file_error(format!(
             "a record with opcode {opcode:#04x} in the summary section"
         ))),
     })
@@ -1245,7 +1368,7 @@ fn check_chunk(body: &[u8]) -> Result<()> {
         .ok_or_else(bad)?;
     walk_records(records, "chunk", |opcode, _| match opcode {
         op::SCHEMA | op::CHANNEL | op::MESSAGE => Ok(()),
-        _ => Err(file_error(&format!(
+        _ => Err(file_error(format!(
             "a record with opcode {opcode:#04x} inside a chunk"
         ))),
     })
@@ -1266,7 +1389,7 @@ fn walk_records(
             .and_then(|len| body_start.checked_add(len))
             .and_then(|end| region.get(body_start..end))
             .ok_or_else(|| {
-                file_error(&format!(
+                file_error(format!(
                     "a record (opcode {opcode:#04x}) runs past the end of its {what}"
                 ))
             })?;
@@ -1419,7 +1542,7 @@ impl Scan {
         if summary.channels.len() != self.channel_ids.len()
             || usize::try_from(stats.channel_count).ok() != Some(self.channel_ids.len())
         {
-            return Err(file_error(&format!(
+            return Err(file_error(format!(
                 "{} channels read, the summary lists {} and counts {}",
                 self.channel_ids.len(),
                 summary.channels.len(),
@@ -1428,7 +1551,7 @@ impl Scan {
         }
         let total: usize = self.messages.values().map(Vec::len).sum();
         if u64::try_from(total).ok() != Some(stats.message_count) {
-            return Err(file_error(&format!(
+            return Err(file_error(format!(
                 "{total} messages read, the statistics count {}",
                 stats.message_count
             )));
@@ -1438,7 +1561,7 @@ impl Scan {
             .keys()
             .find(|id| !self.channel_ids.contains(id))
         {
-            return Err(file_error(&format!(
+            return Err(file_error(format!(
                 "the statistics count messages of unknown channel {id}"
             )));
         }
@@ -1449,7 +1572,7 @@ impl Scan {
                 .get(id)
                 .ok_or(McapError::UnknownChannel(0, id))?;
             if summary.channels.get(&id) != Some(&channel) {
-                return Err(file_error(&format!(
+                return Err(file_error(format!(
                     "channel {id} ({:?}) differs between data and summary",
                     channel.topic
                 )));
@@ -1471,297 +1594,8 @@ impl Scan {
     }
 }
 
-// ---------------------------------------------------------------------------------------
-// JSON
-// ---------------------------------------------------------------------------------------
-
-/// A small strict JSON parser (RFC 8259) that parses numbers with the standard library's
-/// correctly rounded `f64` parser, so the shortest representations `serde_json` writes
-/// read back bit-identically (serde_json's own parser is exact only with its
-/// `float_roundtrip` feature). Strings are decoded by serde_json.
-mod json {
-    use std::collections::BTreeSet;
-
-    /// Nesting deeper than this is rejected (no stack overflow on hostile input).
-    const MAX_DEPTH: usize = 64;
-
-    /// A parsed JSON value; objects keep their member order.
-    #[derive(Debug, Clone, PartialEq)]
-    pub(super) enum Value {
-        Null,
-        Bool(bool),
-        Number(f64),
-        String(String),
-        Array(Vec<Value>),
-        Object(Vec<(String, Value)>),
-    }
-
-    type Res<T> = std::result::Result<T, String>;
-
-    impl Value {
-        pub(super) fn type_name(&self) -> &'static str {
-            match self {
-                Value::Null => "null",
-                Value::Bool(_) => "a boolean",
-                Value::Number(_) => "a number",
-                Value::String(_) => "a string",
-                Value::Array(_) => "an array",
-                Value::Object(_) => "an object",
-            }
-        }
-
-        pub(super) fn as_number(&self, what: &str) -> Res<f64> {
-            match self {
-                Value::Number(x) => Ok(*x),
-                other => Err(format!("{what} is {}, not a number", other.type_name())),
-            }
-        }
-    }
-
-    /// Parses one JSON document.
-    pub(super) fn parse(bytes: &[u8]) -> Res<Value> {
-        let text = std::str::from_utf8(bytes).map_err(|e| format!("not UTF-8: {e}"))?;
-        let mut p = Parser { text, pos: 0 };
-        p.skip_ws();
-        let v = p.value(0)?;
-        p.skip_ws();
-        if p.pos != text.len() {
-            return Err(format!("trailing characters at byte {}", p.pos));
-        }
-        Ok(v)
-    }
-
-    /// Parses a JSON document that must be an object.
-    pub(super) fn parse_object(bytes: &[u8]) -> Res<Vec<(String, Value)>> {
-        match parse(bytes).map_err(|e| format!("invalid JSON: {e}"))? {
-            Value::Object(members) => Ok(members),
-            other => Err(format!(
-                "the message is {}, not an object",
-                other.type_name()
-            )),
-        }
-    }
-
-    fn field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a Value> {
-        obj.iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v)
-            .ok_or_else(|| format!("missing field {key:?}"))
-    }
-
-    pub(super) fn number_field(obj: &[(String, Value)], key: &str) -> Res<f64> {
-        field(obj, key)?.as_number(&format!("{key:?}"))
-    }
-
-    pub(super) fn string_field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a str> {
-        match field(obj, key)? {
-            Value::String(s) => Ok(s),
-            other => Err(format!("{key:?} is {}, not a string", other.type_name())),
-        }
-    }
-
-    pub(super) fn array_field<'a>(obj: &'a [(String, Value)], key: &str) -> Res<&'a [Value]> {
-        match field(obj, key)? {
-            Value::Array(items) => Ok(items),
-            other => Err(format!("{key:?} is {}, not an array", other.type_name())),
-        }
-    }
-
-    struct Parser<'a> {
-        text: &'a str,
-        pos: usize,
-    }
-
-    impl Parser<'_> {
-        fn peek(&self) -> Option<u8> {
-            self.text.as_bytes().get(self.pos).copied()
-        }
-
-        fn skip_ws(&mut self) {
-            while matches!(self.peek(), Some(b' ' | b'\t' | b'\n' | b'\r')) {
-                self.pos += 1;
-            }
-        }
-
-        fn expect(&mut self, c: u8) -> Res<()> {
-            if self.peek() == Some(c) {
-                self.pos += 1;
-                Ok(())
-            } else {
-                Err(format!("expected '{}' at byte {}", char::from(c), self.pos))
-            }
-        }
-
-        fn value(&mut self, depth: usize) -> Res<Value> {
-            if depth > MAX_DEPTH {
-                return Err(format!(
-                    "nesting deeper than {MAX_DEPTH} at byte {}",
-                    self.pos
-                ));
-            }
-            match self.peek() {
-                Some(b'{') => self.object(depth),
-                Some(b'[') => self.array(depth),
-                Some(b'"') => self.string().map(Value::String),
-                Some(b'-' | b'0'..=b'9') => self.number().map(Value::Number),
-                Some(b't') => self.literal("true", Value::Bool(true)),
-                Some(b'f') => self.literal("false", Value::Bool(false)),
-                Some(b'n') => self.literal("null", Value::Null),
-                Some(_) => Err(format!("unexpected character at byte {}", self.pos)),
-                None => Err("unexpected end of input".to_owned()),
-            }
-        }
-
-        fn literal(&mut self, word: &str, v: Value) -> Res<Value> {
-            if self
-                .text
-                .as_bytes()
-                .get(self.pos..)
-                .is_some_and(|rest| rest.starts_with(word.as_bytes()))
-            {
-                self.pos += word.len();
-                Ok(v)
-            } else {
-                Err(format!("invalid literal at byte {}", self.pos))
-            }
-        }
-
-        fn object(&mut self, depth: usize) -> Res<Value> {
-            self.expect(b'{')?;
-            let mut members = Vec::new();
-            let mut keys = BTreeSet::new();
-            self.skip_ws();
-            if self.peek() == Some(b'}') {
-                self.pos += 1;
-                return Ok(Value::Object(members));
-            }
-            loop {
-                self.skip_ws();
-                let at = self.pos;
-                let key = self.string()?;
-                if !keys.insert(key.clone()) {
-                    return Err(format!("duplicate key {key:?} at byte {at}"));
-                }
-                self.skip_ws();
-                self.expect(b':')?;
-                self.skip_ws();
-                let v = self.value(depth + 1)?;
-                members.push((key, v));
-                self.skip_ws();
-                match self.peek() {
-                    Some(b',') => self.pos += 1,
-                    Some(b'}') => {
-                        self.pos += 1;
-                        return Ok(Value::Object(members));
-                    }
-                    _ => return Err(format!("expected ',' or '}}' at byte {}", self.pos)),
-                }
-            }
-        }
-
-        fn array(&mut self, depth: usize) -> Res<Value> {
-            self.expect(b'[')?;
-            let mut items = Vec::new();
-            self.skip_ws();
-            if self.peek() == Some(b']') {
-                self.pos += 1;
-                return Ok(Value::Array(items));
-            }
-            loop {
-                self.skip_ws();
-                items.push(self.value(depth + 1)?);
-                self.skip_ws();
-                match self.peek() {
-                    Some(b',') => self.pos += 1,
-                    Some(b']') => {
-                        self.pos += 1;
-                        return Ok(Value::Array(items));
-                    }
-                    _ => return Err(format!("expected ',' or ']' at byte {}", self.pos)),
-                }
-            }
-        }
-
-        fn string(&mut self) -> Res<String> {
-            let start = self.pos;
-            self.expect(b'"')?;
-            let bytes = self.text.as_bytes();
-            let mut escaped = false;
-            loop {
-                match bytes.get(self.pos) {
-                    None => return Err(format!("unterminated string from byte {start}")),
-                    Some(b'"') => break,
-                    Some(b'\\') => {
-                        escaped = true;
-                        self.pos += 2;
-                    }
-                    Some(&c) if c < 0x20 => {
-                        return Err(format!("control character in string at byte {}", self.pos))
-                    }
-                    Some(_) => self.pos += 1,
-                }
-            }
-            self.pos += 1;
-            // Both ends are ASCII quotes, hence char boundaries.
-            let raw = self
-                .text
-                .get(start..self.pos)
-                .ok_or_else(|| format!("invalid string from byte {start}"))?;
-            if escaped {
-                serde_json::from_str(raw)
-                    .map_err(|e| format!("invalid string from byte {start}: {e}"))
-            } else {
-                Ok(raw[1..raw.len() - 1].to_owned())
-            }
-        }
-
-        fn digits(&mut self) -> usize {
-            let from = self.pos;
-            while matches!(self.peek(), Some(b'0'..=b'9')) {
-                self.pos += 1;
-            }
-            self.pos - from
-        }
-
-        fn number(&mut self) -> Res<f64> {
-            let start = self.pos;
-            if self.peek() == Some(b'-') {
-                self.pos += 1;
-            }
-            match self.peek() {
-                Some(b'0') => self.pos += 1,
-                Some(b'1'..=b'9') => {
-                    self.digits();
-                }
-                _ => return Err(format!("invalid number at byte {start}")),
-            }
-            if self.peek() == Some(b'.') {
-                self.pos += 1;
-                if self.digits() == 0 {
-                    return Err(format!("invalid number at byte {start}"));
-                }
-            }
-            if matches!(self.peek(), Some(b'e' | b'E')) {
-                self.pos += 1;
-                if matches!(self.peek(), Some(b'+' | b'-')) {
-                    self.pos += 1;
-                }
-                if self.digits() == 0 {
-                    return Err(format!("invalid number at byte {start}"));
-                }
-            }
-            let text = &self.text[start..self.pos];
-            match text.parse::<f64>() {
-                Ok(x) if x.is_finite() => Ok(x),
-                _ => Err(format!("number {text} at byte {start} is out of range")),
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use super::json::{parse, Value};
     use super::*;
 
     #[test]
@@ -1783,54 +1617,49 @@ mod tests {
     }
 
     #[test]
-    fn json_parser_accepts_json_and_rejects_the_rest() {
-        let v = parse(br#" {"a": [1, -2.5e3, true, false, null], "b": "x\"\u00e9\n", "c": {}} "#)
-            .unwrap();
-        let Value::Object(m) = v else {
-            panic!("not an object")
-        };
-        assert_eq!(
-            m[0].1,
-            Value::Array(vec![
-                Value::Number(1.0),
-                Value::Number(-2500.0),
-                Value::Bool(true),
-                Value::Bool(false),
-                Value::Null
-            ])
-        );
-        assert_eq!(m[1].1, Value::String("x\"é\n".into()));
+    fn messages_are_strict_json_objects() {
+        let obj = parse_object(
+            br#" {"t": -2.5e3, "a": [1, true, false, null, {}], "s": "x\"\u00e9\n"} "#,
+        )
+        .unwrap();
+        assert_eq!(number_field(&obj, "t"), Ok(-2500.0));
+        assert_eq!(string_field(&obj, "s"), Ok("x\"é\n"));
+        assert_eq!(array_field(&obj, "a").unwrap().len(), 5);
+        assert!(number_field(&obj, "s")
+            .unwrap_err()
+            .contains("not a number"));
+        assert!(string_field(&obj, "missing")
+            .unwrap_err()
+            .contains("missing field"));
+        let deep = format!("{{\"t\":{}1{}}}", "[".repeat(10_000), "]".repeat(10_000));
         for bad in [
             "",
-            "01",
-            "1.",
-            ".5",
-            "-",
-            "1e",
-            "+1",
-            "[1,]",
+            "[1]",
+            "{\"t\":01}",
+            "{\"t\":1.}",
+            "{\"t\":+1}",
+            "{\"t\":NaN}",
+            "{\"t\":1e400}",
+            "{\"a\":[1,]}",
             "{\"a\":1,}",
             "{\"a\":1 \"b\":2}",
             "{\"a\":1,\"a\":2}",
-            "\"abc",
-            "\"a\u{1}b\"",
-            "\"\\x\"",
-            "tru",
-            "nul",
-            "1 2",
-            "1e400",
-            "NaN",
-            "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]",
+            "{\"a\":[{\"b\":1,\"b\":1}]}",
+            "{\"a\":\"\\x\"}",
+            "{\"a\":\"\\ud800\"}",
+            "{\"a\":\"a\u{1}b\"}",
+            "{} {}",
+            &deep,
         ] {
-            assert!(parse(bad.as_bytes()).is_err(), "accepted {bad:?}");
+            assert!(parse_object(bad.as_bytes()).is_err(), "accepted {bad:?}");
         }
-        assert!(parse(&[b'"', 0xff, b'"']).is_err());
+        assert!(parse_object(&[b'{', b'"', 0xff, b'"', b':', b'1', b'}']).is_err());
     }
 
     #[test]
     fn json_numbers_round_trip_bit_exactly() {
-        // Random bit patterns: serde_json writes them exactly, but its default parser
-        // (without `float_roundtrip`) reads about 30 % of them back 1 ulp off.
+        // Random bit patterns: serde_json writes them exactly, but reads about 30 % of
+        // them back 1 ulp off unless its `float_roundtrip` feature is on.
         let mut state = 0x9E37_79B9_7F4A_7C15_u64;
         for _ in 0..20_000 {
             // xorshift64*: arbitrary bit patterns, all exponents.
@@ -1841,11 +1670,9 @@ mod tests {
             if !x.is_finite() {
                 continue;
             }
-            let text = serde_json::to_string(&x).unwrap();
-            match parse(text.as_bytes()).unwrap() {
-                Value::Number(y) => assert_eq!(y.to_bits(), x.to_bits(), "{text}"),
-                other => panic!("{other:?}"),
-            }
+            let text = serde_json::to_string(&LabelMessage { t: x, label: "" }).unwrap();
+            let (y, _) = decode_label(text.as_bytes()).unwrap();
+            assert_eq!(y.to_bits(), x.to_bits(), "{text}");
         }
     }
 }
