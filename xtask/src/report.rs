@@ -6,6 +6,7 @@
 //! metric's unit: `--check` fails when `value` is worse than the baseline's value by
 //! more than the *baseline's* `tol` (a run cannot loosen its own tolerance).
 
+use crate::figure::Figure;
 use crate::registry::{EvalContext, Paper};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -83,6 +84,9 @@ pub struct Report {
     /// Wall time of the evaluation (s).
     #[serde(default)]
     pub wall_time_s: f64,
+    /// Figures, written as `fig/<stem>-<name>.png` beside the page (not in the JSON).
+    #[serde(skip)]
+    pub figures: Vec<Figure>,
 }
 
 impl Table {
@@ -188,6 +192,14 @@ pub fn to_markdown(r: &Report) -> String {
             s += &format!("| {} |\n", row.join(" | "));
         }
         s += "\n";
+    }
+    for f in &r.figures {
+        s += &format!(
+            "![{}](fig/{}-{}.png)\n\n",
+            f.title,
+            stem(&r.paper, r.quick),
+            f.name
+        );
     }
     s += "## Metrics\n\n| metric | paper | ours | Δ | unit | better | tol |\n|---|---|---|---|---|---|---|\n";
     for (name, m) in &r.metrics {
@@ -321,6 +333,13 @@ pub fn run_evals(
 /// so an interrupted run never leaves a half-written baseline.
 pub fn write_report(r: &Report, dir: &Path, stem: &str) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    if !r.figures.is_empty() {
+        let fig_dir = dir.join("fig");
+        std::fs::create_dir_all(&fig_dir)?;
+        for f in &r.figures {
+            f.write_png(&fig_dir.join(format!("{stem}-{}.png", f.name)), 900, 560)?;
+        }
+    }
     let json = serde_json::to_string_pretty(r)? + "\n";
     write_atomic(&dir.join(format!("{stem}.json")), json.as_bytes())?;
     write_atomic(&dir.join(format!("{stem}.md")), to_markdown(r).as_bytes())
@@ -334,6 +353,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming onto {}", path.display()))
+}
+
+/// A progress bar on stderr for a step of `len` items (hidden when stderr is not a
+/// terminal, as in CI). Evaluations use it for anything longer than a few seconds.
+pub fn progress(len: u64, message: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg:>24} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    bar
 }
 
 /// `git rev-parse HEAD` of the workspace, or `unknown`.
@@ -379,6 +411,7 @@ mod tests {
             tables: vec![],
             notes: vec![],
             wall_time_s: 0.0,
+            figures: vec![],
         }
     }
 
@@ -447,7 +480,19 @@ mod tests {
     #[test]
     fn check_against_a_written_baseline() {
         fn fake(_: &EvalContext) -> Result<Report> {
-            Ok(report(&[("err", metric(1.0, Better::Lower, 0.1))]))
+            let mut r = report(&[("err", metric(1.0, Better::Lower, 0.1))]);
+            r.figures.push(Figure {
+                name: "curve".into(),
+                title: "curve".into(),
+                x_label: "x".into(),
+                y_label: "y".into(),
+                series: vec![crate::figure::Series {
+                    label: "ours".into(),
+                    points: vec![(0.0, 1.0), (1.0, 0.5)],
+                    style: crate::figure::Style::Line,
+                }],
+            });
+            Ok(r)
         }
         let dir = tempfile::tempdir().unwrap();
         let paper = Paper {
@@ -467,6 +512,9 @@ mod tests {
         assert!(run_evals(&[&paper], &ctx, dir.path(), true).is_err());
         let o = run_evals(&[&paper], &ctx, dir.path(), false).unwrap();
         assert_eq!(o.evaluated, 1);
+        let page = std::fs::read_to_string(dir.path().join("00-test.quick.md")).unwrap();
+        assert!(page.contains("![curve](fig/00-test.quick-curve.png)"));
+        assert!(dir.path().join("fig/00-test.quick-curve.png").exists());
         assert!(dir.path().join("00-test.quick.json").exists());
         assert!(dir.path().join("00-test.quick.md").exists());
         let o = run_evals(&[&paper], &ctx, dir.path(), true).unwrap();
