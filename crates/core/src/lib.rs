@@ -9,9 +9,10 @@ pub mod rng;
 pub mod trajectory;
 
 pub use align::{
-    needleman_wunsch, Dtw, DtwPath, DtwStep, NwAlignment, NwOp, NwParams, StepPattern,
+    needleman_wunsch, needleman_wunsch_by, needleman_wunsch_eq, needleman_wunsch_matrix, Dtw,
+    DtwPath, DtwStep, NwAlignment, NwOp, NwParams, StepPattern,
 };
-pub use camera::{Camera, Intrinsics, StereoRig};
+pub use camera::{line_distance, skew, Camera, Intrinsics, StereoRig};
 pub use error::{Error, Result};
 pub use gaussian::{log_sum_exp, regularize_covariance, Gaussian, Regularization};
 pub use mcap_io::{McapReader, McapWriter};
