@@ -1,13 +1,15 @@
 #![doc = include_str!("../README.md")]
 
-/// Errors of `robot-model`.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum Error {
-    /// An error from `oac-core` (input validation, geometry, files).
-    #[error(transparent)]
-    Core(#[from] oac_core::Error),
-}
+pub mod error;
+pub mod ik;
+pub mod kinematics;
+pub mod model;
+pub mod shapes;
 
-/// `Result` with this crate's [`Error`].
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub use error::{Error, Result};
+pub use ik::{IkParams, IkSolution, IkSolver, IkTarget, Posture};
+pub use kinematics::{Frame, State};
+pub use model::{
+    joint_motion, AttachedPoint, Geometry, Joint, JointDesc, JointKind, JointType, Limits, Link,
+    LinkDesc, LinkShape, Mimic, Model,
+};

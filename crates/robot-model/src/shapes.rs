@@ -1,0 +1,1 @@
+//! Link shapes for vision (being written).
