@@ -23,6 +23,12 @@ fn workspace_deps(manifest: &str) -> Vec<(String, String)> {
         let line = line.trim();
         if line.starts_with('[') {
             section = line.trim_matches(['[', ']']).to_string();
+            // `[dependencies.foo]` / `[target.'cfg(..)'.dev-dependencies.foo]` tables.
+            if let Some((table, dep)) = section.rsplit_once('.') {
+                if table.ends_with("dependencies") && layer(dep).is_some() {
+                    out.push((table.to_string(), dep.to_string()));
+                }
+            }
             continue;
         }
         let is_dep_section = section.ends_with("dependencies");
@@ -78,13 +84,14 @@ fn dependencies_point_down_only() {
 
 #[test]
 fn the_parser_sees_dependencies() {
-    let m = "[package]\nname = \"phmm\"\n[dependencies]\noac-core.workspace = true\ngepf = { path = \"x\" }\n[dev-dependencies]\nrobot-model.workspace = true\n";
+    let m = "[package]\nname = \"phmm\"\n[dependencies]\noac-core.workspace = true\ngepf = { path = \"x\" }\n[dev-dependencies]\nrobot-model.workspace = true\n[dependencies.splines-lwr]\nworkspace = true\n";
     assert_eq!(
         workspace_deps(m),
         vec![
             ("dependencies".to_string(), "oac-core".to_string()),
             ("dependencies".to_string(), "gepf".to_string()),
             ("dev-dependencies".to_string(), "robot-model".to_string()),
+            ("dependencies".to_string(), "splines-lwr".to_string()),
         ]
     );
     assert_eq!(package_name(m), "phmm");

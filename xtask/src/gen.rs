@@ -20,6 +20,8 @@ pub struct Manifest {
     pub generator: String,
     /// Version of the workspace that generated it.
     pub version: String,
+    /// Version of the generator (the registry's [`crate::registry::Dataset::version`]).
+    pub generator_version: u32,
     /// Base seed.
     pub seed: u64,
     /// Generator parameters as it reports them.
@@ -75,7 +77,9 @@ pub fn hash_files(dir: &Path) -> Result<BTreeMap<String, String>> {
 /// Generates the selected datasets into `out_dir/<name>/`.
 pub fn run(datasets: &[&Dataset], out_dir: &Path, seed: u64) -> Result<()> {
     let mut generated = 0;
+    let bar = crate::report::progress(datasets.len() as u64, "generating datasets");
     for d in datasets {
+        bar.inc(1);
         let Some(generate) = d.generate else {
             println!(
                 "{:<18} not implemented yet (issue #{}): {}",
@@ -83,7 +87,7 @@ pub fn run(datasets: &[&Dataset], out_dir: &Path, seed: u64) -> Result<()> {
             );
             continue;
         };
-        let manifest = generate_one(d.name, generate, out_dir, seed)?;
+        let manifest = generate_one(d.name, d.version, generate, out_dir, seed)?;
         println!(
             "{:<18} {} file(s) in {}",
             d.name,
@@ -92,6 +96,7 @@ pub fn run(datasets: &[&Dataset], out_dir: &Path, seed: u64) -> Result<()> {
         );
         generated += 1;
     }
+    bar.finish_and_clear();
     println!("gen: {generated} dataset(s) generated");
     Ok(())
 }
@@ -99,6 +104,7 @@ pub fn run(datasets: &[&Dataset], out_dir: &Path, seed: u64) -> Result<()> {
 /// Generates one dataset (see the module doc for the replace-on-success rule).
 pub fn generate_one(
     name: &str,
+    generator_version: u32,
     generate: crate::registry::GenFn,
     out_dir: &Path,
     seed: u64,
@@ -115,6 +121,7 @@ pub fn generate_one(
             dataset: name.to_string(),
             generator: format!("{name} (cargo xtask gen)"),
             version: env!("CARGO_PKG_VERSION").to_string(),
+            generator_version,
             seed,
             parameters,
             files: hash_files(&tmp)?,
@@ -142,11 +149,12 @@ pub fn generate_one(
 }
 
 /// The dataset `name` in `out_dir`, generated now unless a dataset with a valid
-/// manifest of the same seed and version is already there (files re-hashed, so an
-/// edited or truncated file triggers regeneration). This is how `cargo xtask eval`
-/// generates its default datasets on demand.
+/// manifest of the same seed, workspace version and generator version is already
+/// there (files re-hashed, so an edited or truncated file triggers regeneration).
+/// This is how `cargo xtask eval` generates its default datasets on demand.
 pub fn ensure(
     name: &str,
+    generator_version: u32,
     generate: crate::registry::GenFn,
     out_dir: &Path,
     seed: u64,
@@ -155,6 +163,7 @@ pub fn ensure(
     if let Ok(text) = std::fs::read_to_string(dir.join("manifest.json")) {
         if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
             let current = m.seed == seed
+                && m.generator_version == generator_version
                 && m.version == env!("CARGO_PKG_VERSION")
                 && hash_files(&dir).is_ok_and(|files| files == m.files);
             if current {
@@ -162,7 +171,7 @@ pub fn ensure(
             }
         }
     }
-    generate_one(name, generate, out_dir, seed)
+    generate_one(name, generator_version, generate, out_dir, seed)
 }
 
 /// A fingerprint of a manifest (FNV-1a of its JSON) for evaluation reports.
@@ -200,15 +209,15 @@ mod tests {
     #[test]
     fn generation_is_deterministic_and_failures_keep_the_old_dataset() {
         let out = tempfile::tempdir().unwrap();
-        let m1 = generate_one("toy", toy, out.path(), 3).unwrap();
-        let m2 = generate_one("toy", toy, out.path(), 3).unwrap();
+        let m1 = generate_one("toy", 1, toy, out.path(), 3).unwrap();
+        let m2 = generate_one("toy", 1, toy, out.path(), 3).unwrap();
         assert_eq!(m1, m2);
         assert_eq!(m1.files.len(), 2);
         assert!(m1.files.contains_key("sub/b.txt"));
-        let m3 = generate_one("toy", toy, out.path(), 4).unwrap();
+        let m3 = generate_one("toy", 1, toy, out.path(), 4).unwrap();
         assert_ne!(m1.files["a.txt"], m3.files["a.txt"]);
         // A failing generator leaves the previous dataset and no temporary directory.
-        assert!(generate_one("toy", failing, out.path(), 3).is_err());
+        assert!(generate_one("toy", 1, failing, out.path(), 3).is_err());
         let names: Vec<_> = std::fs::read_dir(out.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())
@@ -224,17 +233,19 @@ mod tests {
     #[test]
     fn ensure_reuses_current_datasets_and_regenerates_stale_ones() {
         let out = tempfile::tempdir().unwrap();
-        let m = ensure("toy", toy, out.path(), 3).unwrap();
+        let m = ensure("toy", 1, toy, out.path(), 3).unwrap();
         let a = out.path().join("toy/a.txt");
         // Reused while the content is unchanged (rewriting identical bytes is fine)...
         std::fs::write(out.path().join("toy/sub/b.txt"), "b").unwrap();
-        assert_eq!(ensure("toy", toy, out.path(), 3).unwrap(), m);
+        assert_eq!(ensure("toy", 1, toy, out.path(), 3).unwrap(), m);
         // ...an edited file is noticed and regenerated...
         std::fs::write(&a, "edited").unwrap();
-        ensure("toy", toy, out.path(), 3).unwrap();
+        ensure("toy", 1, toy, out.path(), 3).unwrap();
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "seed 3");
-        // ...and another seed regenerates.
-        let m5 = ensure("toy", toy, out.path(), 5).unwrap();
+        // ...and another seed or generator version regenerates.
+        let v2 = ensure("toy", 2, toy, out.path(), 3).unwrap();
+        assert_eq!(v2.generator_version, 2);
+        let m5 = ensure("toy", 1, toy, out.path(), 5).unwrap();
         assert_eq!(m5.seed, 5);
         assert_ne!(manifest_hash(&m5).unwrap(), manifest_hash(&m).unwrap());
     }

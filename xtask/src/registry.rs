@@ -35,7 +35,7 @@ impl EvalContext {
             bail!("dataset {name} is not implemented yet (issue #{})", d.issue);
         };
         let out = self.root.join("datasets").join("generated");
-        let manifest = crate::gen::ensure(name, generate, &out, self.seed)?;
+        let manifest = crate::gen::ensure(name, d.version, generate, &out, self.seed)?;
         Ok((out.join(name), manifest))
     }
 }
@@ -69,6 +69,9 @@ pub struct Dataset {
     pub description: &'static str,
     /// The issue that implements its generator.
     pub issue: u32,
+    /// Generator version: bump it whenever the generator's output changes, so cached
+    /// datasets in `datasets/generated/` are regenerated.
+    pub version: u32,
     /// The generator, once implemented.
     pub generate: Option<GenFn>,
 }
@@ -132,36 +135,42 @@ pub const DATASETS: &[Dataset] = &[
         name: "throwing",
         description: "ball-throwing example movements and goals (paper 01)",
         issue: 4,
+        version: 1,
         generate: None,
     },
     Dataset {
         name: "pointing",
         description: "pointing and grasping arm movements parameterised by table positions (papers 02, 03)",
         issue: 5,
+        version: 1,
         generate: None,
     },
     Dataset {
         name: "primitives",
         description: "magnetic hand-sensor sequences of manipulation actions with primitive labels (paper 07)",
         issue: 6,
+        version: 1,
         generate: None,
     },
     Dataset {
         name: "hand-contours",
         description: "stereo hand-contour sequences with ground-truth correspondences (paper 06)",
         issue: 7,
+        version: 1,
         generate: None,
     },
     Dataset {
         name: "stereo-upper-body",
         description: "rendered stereo sequences of upper-body motion with ground truth (paper 04)",
         issue: 8,
+        version: 1,
         generate: None,
     },
     Dataset {
         name: "depth-body",
         description: "synthetic depth sequences of articulated motion with ground truth (paper 05)",
         issue: 9,
+        version: 1,
         generate: None,
     },
 ];

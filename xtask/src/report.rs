@@ -129,6 +129,16 @@ pub fn check_against(new: &Report, baseline: &Report) -> Vec<Regression> {
         });
         return out;
     }
+    if new.seed != baseline.seed {
+        out.push(Regression {
+            metric: "<seed>".into(),
+            message: format!(
+                "baseline was run with seed {}, this run with seed {}: not comparable",
+                baseline.seed, new.seed
+            ),
+        });
+        return out;
+    }
     for (name, base) in &baseline.metrics {
         if !base.check {
             continue;
@@ -452,6 +462,9 @@ mod tests {
         let mut full = report(&[("err", metric(1.0, Better::Lower, 0.1))]);
         full.quick = false;
         assert_eq!(check_against(&full, &base)[0].metric, "<mode>");
+        let mut other_seed = report(&[("err", metric(1.0, Better::Lower, 0.1))]);
+        other_seed.seed = 2;
+        assert_eq!(check_against(&other_seed, &base)[0].metric, "<seed>");
     }
 
     #[test]

@@ -499,13 +499,25 @@ impl Dtw {
         // Grow only: stale values are never read, as only admissible cells of rows
         // already processed in this call are read (row-major order is topological since
         // every step has di > 0, or di = 0 and dj > 0).
+        let too_big = || Error::InvalidParameter {
+            name: "n * m",
+            value: slots as f64,
+            reason: "the DTW grid is too large to allocate",
+        };
         if self.acc.len() < slots {
+            self.acc
+                .try_reserve_exact(slots - self.acc.len())
+                .map_err(|_| too_big())?;
             self.acc.resize(slots, f64::INFINITY);
         }
         if keep_path && self.pred.len() < slots {
+            self.pred
+                .try_reserve_exact(slots - self.pred.len())
+                .map_err(|_| too_big())?;
             self.pred.resize(slots, PRED_START);
         }
         self.ranges.clear();
+        self.ranges.try_reserve(n).map_err(|_| too_big())?;
         let band = self.band;
         self.ranges.extend((0..n).map(|i| row_range(band, n, m, i)));
 

@@ -52,7 +52,7 @@
 //! fractional included) and is the only time the reader uses. The MCAP `log_time` and
 //! `publish_time` (unsigned nanoseconds, which viewers show as time since 1970-01-01) are
 //! `round((t - origin) * 1e9)`, clamped to `0..=u64::MAX`, where `origin` is
-//! [`McapWriter::with_time_origin`] (default 0 s) and stored as `log_time_origin_s`. Time
+//! [`McapWriter::set_time_origin`] (default 0 s) and stored as `log_time_origin_s`. Time
 //! stamps before the origin all map to `log_time` 0; pick an origin at or before the
 //! earliest time stamp to keep playback order in a viewer.
 //!
@@ -419,8 +419,9 @@ impl<W: Write + Seek> McapWriter<W> {
     }
 
     /// Sets the time that maps to MCAP `log_time` 0 (default 0 s); see the module
-    /// documentation. Must be finite and set before the first topic is written.
-    pub fn with_time_origin(mut self, origin_s: f64) -> Result<Self> {
+    /// documentation. Must be finite and set before the first topic is written; on
+    /// error the writer and everything written so far are unchanged.
+    pub fn set_time_origin(&mut self, origin_s: f64) -> Result<()> {
         if !origin_s.is_finite() {
             return Err(Error::InvalidParameter {
                 name: "origin_s",
@@ -436,7 +437,7 @@ impl<W: Write + Seek> McapWriter<W> {
             });
         }
         self.time_origin_s = origin_s;
-        Ok(self)
+        Ok(())
     }
 
     /// The time (s) that maps to MCAP `log_time` 0.

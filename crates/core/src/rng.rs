@@ -31,14 +31,19 @@ pub fn rng_from_seed(seed: u64) -> OacRng {
 
 /// The generator of work item `index` under `seed`.
 ///
-/// It uses the key derived from `seed` and ChaCha's 64-bit stream id set to `index`,
-/// so the streams of different items never overlap, and item `i` draws the same
-/// numbers whatever thread runs it.
+/// All items of one `seed` share a ChaCha key derived from `seed` (but different from
+/// the key of [`rng_from_seed`]`(seed)`, so no item repeats the base generator's
+/// numbers), and item `index` uses ChaCha's 64-bit stream `index`: the streams of
+/// different items never overlap, and item `i` draws the same numbers whatever
+/// thread runs it.
 pub fn item_rng(seed: u64, index: u64) -> OacRng {
-    let mut rng = OacRng::seed_from_u64(seed);
+    let mut rng = OacRng::seed_from_u64(splitmix64(seed ^ ITEM_KEY_TWEAK));
     rng.set_stream(index);
     rng
 }
+
+/// Separates the items' key from the base generator's key (an arbitrary odd constant).
+const ITEM_KEY_TWEAK: u64 = 0xA076_1D64_78BD_642F;
 
 /// A seed for work item `index` under `seed`, for nested generators that take a
 /// `u64` seed themselves (a dataset generator calling a sub-generator, say).
@@ -92,13 +97,18 @@ mod tests {
     }
 
     #[test]
-    fn item_streams_differ_from_the_base_stream() {
-        let base: u64 = rng_from_seed(5).random();
-        let item0: u64 = item_rng(5, 0).random();
-        let item1: u64 = item_rng(5, 1).random();
-        // Stream 0 is ChaCha's default stream: the base generator.
-        assert_eq!(base, item0);
-        assert_ne!(item0, item1);
+    fn item_streams_differ_from_the_base_stream_and_each_other() {
+        let draw = |mut r: OacRng| -> Vec<u64> { (0..8).map(|_| r.random()).collect() };
+        let base = draw(rng_from_seed(5));
+        let items: Vec<_> = (0..16).map(|i| draw(item_rng(5, i))).collect();
+        for (i, item) in items.iter().enumerate() {
+            assert_ne!(item, &base, "item {i} repeats the base generator");
+            for other in &items[i + 1..] {
+                assert_ne!(item, other);
+            }
+        }
+        // Reproducible.
+        assert_eq!(draw(item_rng(5, 3)), items[3]);
     }
 
     #[test]

@@ -175,6 +175,9 @@ impl Trajectory {
 
     /// Sample `i`, or `None` past the end.
     pub fn sample(&self, i: usize) -> Option<&[f64]> {
+        if i >= self.len() {
+            return None;
+        }
         self.values.get(i * self.dim..(i + 1) * self.dim)
     }
 
@@ -346,8 +349,18 @@ impl Trajectory {
         }
         let (start, end) = (self.start_time(), self.end_time());
         let step = (end - start) / (n - 1) as f64;
-        let mut times = Vec::with_capacity(n);
-        let mut values = vec![0.0; n * self.dim];
+        let too_many = || Error::InvalidParameter {
+            name: "n",
+            value: n as f64,
+            reason: "too many samples to allocate",
+        };
+        let total = n.checked_mul(self.dim).ok_or_else(too_many)?;
+        let mut times = Vec::new();
+        let mut values = Vec::new();
+        if times.try_reserve_exact(n).is_err() || values.try_reserve_exact(total).is_err() {
+            return Err(too_many());
+        }
+        values.resize(total, 0.0);
         let mut k = 1; // segment [k-1, k] of the source; advances monotonically
         for (i, out) in values.chunks_exact_mut(self.dim).enumerate() {
             let t = if i == n - 1 {
@@ -672,13 +685,16 @@ impl MarkerSet {
 
     /// Frame `i`: one entry per marker, or `None` past the end.
     pub fn frame(&self, i: usize) -> Option<&[Option<Point3<f64>>]> {
+        if i >= self.len() {
+            return None;
+        }
         let m = self.names.len();
         self.positions.get(i * m..(i + 1) * m)
     }
 
     /// Position of marker `marker` in frame `frame` (`None` if missing or out of range).
     pub fn get(&self, frame: usize, marker: usize) -> Option<Point3<f64>> {
-        if marker >= self.names.len() {
+        if marker >= self.names.len() || frame >= self.len() {
             return None;
         }
         self.positions
@@ -860,6 +876,22 @@ mod tests {
             tr
         );
         assert_eq!(tr.duration(), 1.0);
+    }
+
+    #[test]
+    fn huge_indices_and_sizes_are_none_or_errors_not_panics() {
+        let tr = Trajectory::uniform(0.0, 1.0, 3, vec![0.0; 6]).unwrap();
+        assert_eq!(tr.sample(usize::MAX), None);
+        assert_eq!(tr.sample(2), None);
+        assert!(matches!(
+            tr.resample_linear(usize::MAX),
+            Err(Error::InvalidParameter { name: "n", .. })
+        ));
+        let mut m = MarkerSet::new(vec!["a".into(), "b".into()]).unwrap();
+        m.push_frame(0.0, &[None, None]).unwrap();
+        assert_eq!(m.frame(usize::MAX), None);
+        assert_eq!(m.get(usize::MAX, 0), None);
+        assert_eq!(m.get(1, 0), None);
     }
 
     #[test]

@@ -119,7 +119,9 @@ fn check_path_shape(dtw: &Dtw, n: usize, m: usize, p: &DtwPath) {
             "step ({di}, {dj}) not in the pattern"
         );
     }
-    assert!(p.matching_steps() + p.alignment_steps() < p.len());
+    // Every step advances at least one sequence: matching (both) and alignment (one)
+    // steps partition the path's steps.
+    assert_eq!(p.matching_steps() + p.alignment_steps(), p.len() - 1);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -435,4 +437,13 @@ fn levenshtein(a: &[u8], b: &[u8]) -> usize {
         prev = cur;
     }
     prev[b.len()]
+}
+
+#[test]
+fn huge_grids_are_errors_not_allocation_panics() {
+    let mut dtw = Dtw::new(StepPattern::symmetric());
+    assert!(dtw.align(1 << 31, 1 << 31, |_, _| 0.0).is_err());
+    assert!(dtw.align_cost_only(usize::MAX, 2, |_, _| 0.0).is_err());
+    // The engine still works afterwards.
+    assert_eq!(dtw.align(2, 2, |i, j| (i + j) as f64).unwrap().cost, 2.0);
 }

@@ -363,21 +363,16 @@ fn plain_mcap_reader_sees_json_channels_with_json_schemas() {
 #[test]
 fn time_origin_shifts_log_time_only() {
     let tr = Trajectory::new(vec![-2.0, -0.5, 0.25], 1, vec![1.0, 2.0, 3.0]).unwrap();
-    let mut w = McapWriter::new(Cursor::new(Vec::new()))
-        .unwrap()
-        .with_time_origin(-2.0)
-        .unwrap();
+    let mut w = McapWriter::new(Cursor::new(Vec::new())).unwrap();
+    w.set_time_origin(-2.0).unwrap();
     assert_eq!(w.time_origin(), -2.0);
     w.write_trajectory("/t", &tr, None).unwrap();
+    // Too late: an error, and the writer keeps what it has.
     assert!(matches!(
-        w.with_time_origin(0.0),
+        w.set_time_origin(0.0),
         Err(Error::InvalidParameter { .. })
     ));
-    let mut w = McapWriter::new(Cursor::new(Vec::new()))
-        .unwrap()
-        .with_time_origin(-2.0)
-        .unwrap();
-    w.write_trajectory("/t", &tr, None).unwrap();
+    assert_eq!(w.time_origin(), -2.0);
     let bytes = w.finish().unwrap().into_inner();
     let log_times: Vec<u64> = mcap::MessageStream::new(&bytes)
         .unwrap()
@@ -391,10 +386,9 @@ fn time_origin_shifts_log_time_only() {
             .unwrap(),
         tr
     );
-    assert!(McapWriter::new(Cursor::new(Vec::new()))
-        .unwrap()
-        .with_time_origin(f64::NAN)
-        .is_err());
+    let mut w = McapWriter::new(Cursor::new(Vec::new())).unwrap();
+    assert!(w.set_time_origin(f64::NAN).is_err());
+    assert_eq!(w.time_origin(), 0.0);
 }
 
 // ---------------------------------------------------------------------------------------
