@@ -7,7 +7,10 @@ use robot_model::{Frame, IkParams, IkSolver, IkTarget, Model};
 use std::hint::black_box;
 
 fn model(file: &str) -> Model {
-    let path = format!("{}/../../datasets/models/{file}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../datasets/models/{file}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     Model::from_urdf_file(&path).expect("shipped model loads")
 }
 
@@ -36,7 +39,11 @@ fn kinematics(c: &mut Criterion) {
     let warm: Vec<f64> = q.iter().map(|v| v + 0.017).collect();
     let mut solver = IkSolver::new(&arm, IkParams::default()).expect("valid params");
     c.bench_function("robot-model/ik_warm_start/7dof", |b| {
-        b.iter(|| solver.solve(&arm, black_box(&target), &warm).expect("valid input"))
+        b.iter(|| {
+            solver
+                .solve(&arm, black_box(&target), &warm)
+                .expect("valid input")
+        })
     });
 
     let body = model("human_full_body.urdf");

@@ -170,7 +170,11 @@ impl IkSolver {
                 reason: "must be at least 1",
             });
         }
-        if let Some(w) = params.weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+        if let Some(w) = params
+            .weights
+            .iter()
+            .find(|w| !(w.is_finite() && **w >= 0.0))
+        {
             return Err(Error::InvalidParameter {
                 name: "weights",
                 value: *w,
@@ -307,8 +311,7 @@ impl IkSolver {
             let start = model.random_configuration(rng);
             let (converged, iterations, pos, rot) = self.attempt(model, target, &start)?;
             total += iterations;
-            let better = converged
-                || pos + rot < best.position_error + best.orientation_error;
+            let better = converged || pos + rot < best.position_error + best.orientation_error;
             if better {
                 best = IkSolution {
                     q: self.q.clone(),

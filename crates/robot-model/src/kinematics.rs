@@ -94,7 +94,8 @@ impl Model {
         state: &mut State,
     ) -> Result<()> {
         self.check_configuration(q)?;
-        if state.poses.len() != self.links().len() || state.joint_frames.len() != self.joints().len()
+        if state.poses.len() != self.links().len()
+            || state.joint_frames.len() != self.joints().len()
         {
             return Err(Error::BufferSize {
                 what: "kinematic state (made for another model)",
@@ -163,9 +164,12 @@ impl Model {
 
     /// World position of attached point `point` (see [`Model::points`]).
     pub fn point_position(&self, state: &State, point: usize) -> Result<Point3<f64>> {
-        let p = self.points().get(point).ok_or_else(|| Error::UnknownPoint {
-            name: format!("#{point}"),
-        })?;
+        let p = self
+            .points()
+            .get(point)
+            .ok_or_else(|| Error::UnknownPoint {
+                name: format!("#{point}"),
+            })?;
         Ok(state.poses[p.link] * Point3::from(p.offset))
     }
 
@@ -244,9 +248,12 @@ impl Model {
         frame: Frame,
         out: &mut Matrix6xX<f64>,
     ) -> Result<()> {
-        let p = self.points().get(point).ok_or_else(|| Error::UnknownPoint {
-            name: format!("#{point}"),
-        })?;
+        let p = self
+            .points()
+            .get(point)
+            .ok_or_else(|| Error::UnknownPoint {
+                name: format!("#{point}"),
+            })?;
         let (link, offset) = (p.link, p.offset);
         self.jacobian_into(state, link, &offset, frame, out)
     }

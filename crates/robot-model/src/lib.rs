@@ -13,3 +13,6 @@ pub use model::{
     joint_motion, AttachedPoint, Geometry, Joint, JointDesc, JointKind, JointType, Limits, Link,
     LinkDesc, LinkShape, Mimic, Model,
 };
+pub use shapes::{
+    BodyShape, BodyShapes, LocalSample, Primitive, ShapePoses, SurfacePoint, SurfaceSample,
+};

@@ -2,8 +2,8 @@
 //!
 //! A [`Model`] is validated once when it is built (one root, no cycles, every joint's
 //! links exist, finite origins, unit axes, sane limits) and stored in topological
-//! order: link 0 is the root and joint `j` moves link `j + 1`, whose parent link has a
-//! smaller index. Forward kinematics is therefore one pass over the joints.
+//! order (depth-first from the root, children in file order): link 0 is the root and
+//! joint `j` moves link `j + 1`, whose parent link has a smaller index. Forward kinematics is therefore one pass over the joints.
 //!
 //! The configuration vector `q` holds one value per *active* joint (revolute,
 //! continuous or prismatic, not a mimic), in joint order; [`Model::dof_names`] lists
@@ -17,7 +17,7 @@
 
 use crate::error::{Error, Result};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::path::Path;
 
 /// Prefix of links that define attached points.
@@ -427,17 +427,22 @@ impl Model {
                 roots: roots.iter().map(|&i| link_descs[i].name.clone()).collect(),
             });
         }
-        // Breadth-first order from the root; unreachable links lie on a cycle.
+        // Depth-first pre-order from the root, children in file order: parents come
+        // before children, and each chain's joints are contiguous (a right arm's DOF
+        // before the left arm's). Unreachable links lie on a cycle.
         let mut order = Vec::with_capacity(link_descs.len());
         let mut new_index = vec![usize::MAX; link_descs.len()];
-        let mut queue = VecDeque::from([roots[0]]);
-        while let Some(l) = queue.pop_front() {
+        let mut stack = vec![roots[0]];
+        while let Some(l) = stack.pop() {
+            if new_index[l] != usize::MAX {
+                continue;
+            }
             new_index[l] = order.len();
             order.push(l);
-            for &ji in &children[l] {
+            for &ji in children[l].iter().rev() {
                 let c = link_index[joint_descs[ji].child.as_str()];
                 if new_index[c] == usize::MAX {
-                    queue.push_back(c);
+                    stack.push(c);
                 }
             }
         }
@@ -708,7 +713,10 @@ impl Model {
             });
         }
         if self.points.iter().any(|p| p.name == name) {
-            return Err(Error::DuplicateName { what: "point", name });
+            return Err(Error::DuplicateName {
+                what: "point",
+                name,
+            });
         }
         self.points.push(AttachedPoint { name, link, offset });
         Ok(self.points.len() - 1)
@@ -880,11 +888,9 @@ pub fn joint_motion(kind: JointKind, axis: &Unit<Vector3<f64>>, value: f64) -> I
             Translation3::identity(),
             UnitQuaternion::from_axis_angle(axis, value),
         ),
-        JointKind::Prismatic => Isometry3::translation(
-            axis.x * value,
-            axis.y * value,
-            axis.z * value,
-        ),
+        JointKind::Prismatic => {
+            Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)
+        }
         JointKind::Fixed => Isometry3::identity(),
     }
 }
@@ -924,7 +930,11 @@ fn check_limits(joint: &str, kind: JointKind, limits: Option<Limits>) -> Result<
             if !(l.lower.is_finite() && l.upper.is_finite()) {
                 return Err(invalid(
                     "limit",
-                    if l.lower.is_finite() { l.upper } else { l.lower },
+                    if l.lower.is_finite() {
+                        l.upper
+                    } else {
+                        l.lower
+                    },
                     "give both limits or neither",
                 ));
             }
@@ -967,7 +977,9 @@ fn shape_from_urdf(origin: &urdf_rs::Pose, g: &urdf_rs::Geometry) -> LinkShape {
         urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: *radius },
         urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
             filename: filename.clone(),
-            scale: scale.map(|s| Vector3::from(s.0)).unwrap_or(Vector3::new(1.0, 1.0, 1.0)),
+            scale: scale
+                .map(|s| Vector3::from(s.0))
+                .unwrap_or(Vector3::new(1.0, 1.0, 1.0)),
         },
     };
     LinkShape {
@@ -1008,8 +1020,16 @@ fn joint_from_urdf(j: &urdf_rs::Joint) -> Result<JointDesc> {
         JointType::Simple(JointKind::Revolute | JointKind::Prismatic) => Some(Limits {
             lower: l.lower,
             upper: l.upper,
-            velocity: if l.velocity > 0.0 { l.velocity } else { f64::INFINITY },
-            effort: if l.effort > 0.0 { l.effort } else { f64::INFINITY },
+            velocity: if l.velocity > 0.0 {
+                l.velocity
+            } else {
+                f64::INFINITY
+            },
+            effort: if l.effort > 0.0 {
+                l.effort
+            } else {
+                f64::INFINITY
+            },
         }),
         _ => None,
     };

@@ -92,7 +92,10 @@ fn warm_starts_converge_in_few_iterations() {
         total += sol.iterations;
         q_prev = sol.q;
     }
-    assert!(total <= 50 * 6, "{total} iterations for 50 warm-started solves");
+    assert!(
+        total <= 50 * 6,
+        "{total} iterations for 50 warm-started solves"
+    );
 }
 
 #[test]
@@ -141,7 +144,11 @@ fn posture_term_moves_the_null_space_without_losing_the_task() {
     let m = Model::from_urdf_str(ARM).unwrap();
     let hand = m.link_index("hand").unwrap();
     let (q_goal, pose) = reachable_targets(&m, 1, 11).remove(0);
-    let target = IkTarget::position(hand, Vector3::zeros(), Point3::from(pose.translation.vector));
+    let target = IkTarget::position(
+        hand,
+        Vector3::zeros(),
+        Point3::from(pose.translation.vector),
+    );
     let posture: Vec<f64> = vec![0.8, -0.8, 0.5, -1.5, 0.0, 0.0, 0.0];
     let plain = IkSolver::new(&m, IkParams::default())
         .unwrap()
@@ -163,8 +170,18 @@ fn posture_term_moves_the_null_space_without_losing_the_task() {
     start[0] += 0.05;
     let sol = with_posture.solve(&m, &target, &start).unwrap();
     assert!(sol.converged, "{sol:?}");
-    let dist = |q: &[f64]| q.iter().zip(&posture).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
-    assert!(dist(&sol.q) < dist(&plain.q), "posture {} vs {}", dist(&sol.q), dist(&plain.q));
+    let dist = |q: &[f64]| {
+        q.iter()
+            .zip(&posture)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+    };
+    assert!(
+        dist(&sol.q) < dist(&plain.q),
+        "posture {} vs {}",
+        dist(&sol.q),
+        dist(&plain.q)
+    );
 }
 
 #[test]
@@ -193,7 +210,13 @@ fn bad_settings_and_targets_are_errors() {
     let q0 = m.neutral_configuration();
     let nan = IkTarget::position(hand, Vector3::zeros(), Point3::new(f64::NAN, 0.0, 0.0));
     assert!(solver.solve(&m, &nan, &q0).is_err());
-    let ok = IkTarget::pose(hand, &Isometry3::from_parts(Vector3::new(0.3, 0.0, -0.3).into(), UnitQuaternion::identity()));
+    let ok = IkTarget::pose(
+        hand,
+        &Isometry3::from_parts(
+            Vector3::new(0.3, 0.0, -0.3).into(),
+            UnitQuaternion::identity(),
+        ),
+    );
     assert!(solver.solve(&m, &ok, &q0[..3]).is_err());
     let wrong_link = IkTarget { link: 99, ..ok };
     assert!(solver.solve(&m, &wrong_link, &q0).is_err());

@@ -3,9 +3,12 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap (CONVENTIONS.md)
 
 use approx::assert_relative_eq;
-use nalgebra::{Isometry3, Matrix6xX, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use oac_core::rng_from_seed;
 use robot_model::{Error, Frame, Model};
+
+mod common;
+use common::check_jacobians;
 
 /// Two revolute joints about z, links of 0.5 m and 0.3 m along x: the textbook
 /// planar arm, whose tip is at (l1 cos q1 + l2 cos(q1+q2), l1 sin q1 + l2 sin(q1+q2)).
@@ -100,7 +103,8 @@ fn planar_arm_matches_the_closed_form() {
         assert_relative_eq!(angle, wrapped, epsilon = 1e-12);
         // Planar Jacobian by hand: ∂x/∂q1 = -y, ∂y/∂q1 = x; ∂/∂q2 from the elbow.
         let mut j = m.new_jacobian();
-        m.point_jacobian_into(&s, tip, Frame::World, &mut j).unwrap();
+        m.point_jacobian_into(&s, tip, Frame::World, &mut j)
+            .unwrap();
         let (c12, s12) = ((q1 + q2).cos(), (q1 + q2).sin());
         assert_relative_eq!(j[(0, 0)], -expected.y, epsilon = 1e-14);
         assert_relative_eq!(j[(1, 0)], expected.x, epsilon = 1e-14);
@@ -108,62 +112,6 @@ fn planar_arm_matches_the_closed_form() {
         assert_relative_eq!(j[(1, 1)], 0.3 * c12, epsilon = 1e-14);
         assert_relative_eq!(j[(5, 0)], 1.0);
         assert_relative_eq!(j[(5, 1)], 1.0);
-    }
-}
-
-/// Central finite differences of a point's position and of its link's orientation.
-fn finite_difference_jacobian(m: &Model, link: usize, local: &Vector3<f64>, q: &[f64]) -> Matrix6xX<f64> {
-    let h = 1e-6;
-    let mut out = Matrix6xX::zeros(m.dof());
-    let mut s = m.new_state();
-    for k in 0..m.dof() {
-        let mut qp = q.to_vec();
-        let mut qm = q.to_vec();
-        qp[k] += h;
-        qm[k] -= h;
-        m.forward(&qp, &mut s).unwrap();
-        let pp = s.link_pose(link).unwrap() * Point3::from(*local);
-        let rp = s.link_pose(link).unwrap().rotation;
-        m.forward(&qm, &mut s).unwrap();
-        let pm = s.link_pose(link).unwrap() * Point3::from(*local);
-        let rm = s.link_pose(link).unwrap().rotation;
-        let v = (pp - pm) / (2.0 * h);
-        let w = (rp * rm.inverse()).scaled_axis() / (2.0 * h);
-        for r in 0..3 {
-            out[(r, k)] = v[r];
-            out[(r + 3, k)] = w[r];
-        }
-    }
-    out
-}
-
-/// Checks every link's Jacobian (world and local) at random configurations.
-pub fn check_jacobians(m: &Model, seed: u64, configurations: usize) {
-    let mut rng = rng_from_seed(seed);
-    let mut s = m.new_state();
-    let mut j = m.new_jacobian();
-    let local = Vector3::new(0.03, -0.02, 0.05);
-    for _ in 0..configurations {
-        let q = m.random_configuration(&mut rng);
-        m.forward(&q, &mut s).unwrap();
-        for link in 0..m.links().len() {
-            let fd = finite_difference_jacobian(m, link, &local, &q);
-            m.jacobian_into(&s, link, &local, Frame::World, &mut j).unwrap();
-            let err = (&j - &fd).amax();
-            assert!(err < 1e-6, "{}: world Jacobian off by {err}\n{j}\n{fd}", m.links()[link].name);
-            m.jacobian_into(&s, link, &local, Frame::Local, &mut j).unwrap();
-            let r = s.link_pose(link).unwrap().rotation.to_rotation_matrix();
-            let mut world = j.clone();
-            for k in 0..m.dof() {
-                let lin = r * Vector3::new(j[(0, k)], j[(1, k)], j[(2, k)]);
-                let ang = r * Vector3::new(j[(3, k)], j[(4, k)], j[(5, k)]);
-                for a in 0..3 {
-                    world[(a, k)] = lin[a];
-                    world[(a + 3, k)] = ang[a];
-                }
-            }
-            assert!((&world - &fd).amax() < 1e-6, "local Jacobian of {}", m.links()[link].name);
-        }
     }
 }
 
@@ -193,13 +141,19 @@ fn mimic_joints_follow_their_source() {
     let wheel = s.link_pose(m.link_index("wheel").unwrap()).unwrap();
     let b = s.link_pose(m.link_index("finger_b").unwrap()).unwrap();
     let rel = wheel.inverse() * b;
-    assert_relative_eq!(rel.rotation.angle(), (-1.5f64 * 0.4 + 0.1).abs(), epsilon = 1e-12);
+    assert_relative_eq!(
+        rel.rotation.angle(),
+        (-1.5f64 * 0.4 + 0.1).abs(),
+        epsilon = 1e-12
+    );
     // Strict limits apply to the mimic value too: fa = 1 gives fb = -1.4 (ok), but the
     // limit of fa itself is 1.
     q[fa] = 1.0;
     m.check_limits(&q).unwrap();
     q[fa] = 1.01;
-    assert!(matches!(m.check_limits(&q), Err(Error::JointOutOfLimit { joint, .. }) if joint == "fa"));
+    assert!(
+        matches!(m.check_limits(&q), Err(Error::JointOutOfLimit { joint, .. }) if joint == "fa")
+    );
     assert!(matches!(m.dof_index("fb"), Err(Error::NotActive { .. })));
 }
 
@@ -244,9 +198,17 @@ fn locked_joints_give_a_reduced_model_with_the_same_poses() {
 fn batch_fk_equals_sequential_fk_for_any_thread_count() {
     let m = Model::from_urdf_str(MIXED).unwrap();
     let mut rng = rng_from_seed(5);
-    let qs: Vec<f64> = (0..200).flat_map(|_| m.random_configuration(&mut rng)).collect();
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let qs: Vec<f64> = (0..200)
+        .flat_map(|_| m.random_configuration(&mut rng))
+        .collect();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let three = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
     let a = one.install(|| m.batch_link_poses(&qs)).unwrap();
     let b = three.install(|| m.batch_link_poses(&qs)).unwrap();
     assert_eq!(a, b);
@@ -264,7 +226,10 @@ fn forward_rejects_bad_configurations() {
     let mut s = m.new_state();
     assert!(matches!(
         m.forward(&[0.0], &mut s),
-        Err(Error::JointVectorLength { expected: 2, got: 1 })
+        Err(Error::JointVectorLength {
+            expected: 2,
+            got: 1
+        })
     ));
     assert!(matches!(
         m.forward(&[0.0, f64::NAN], &mut s),
@@ -272,13 +237,18 @@ fn forward_rejects_bad_configurations() {
     ));
     let other = Model::from_urdf_str(MIXED).unwrap();
     let mut wrong = other.new_state();
-    assert!(matches!(m.forward(&[0.0, 0.0], &mut wrong), Err(Error::BufferSize { .. })));
+    assert!(matches!(
+        m.forward(&[0.0, 0.0], &mut wrong),
+        Err(Error::BufferSize { .. })
+    ));
     assert!(matches!(
         m.check_limits(&[0.0, 2.6]),
         Err(Error::JointOutOfLimit { joint, value, .. }) if joint == "j2" && value == 2.6
     ));
     let mut out = m.new_jacobian();
-    assert!(m.jacobian_into(&s, 99, &Vector3::zeros(), Frame::World, &mut out).is_err());
+    assert!(m
+        .jacobian_into(&s, 99, &Vector3::zeros(), Frame::World, &mut out)
+        .is_err());
     let base = Isometry3::translation(1.0, 2.0, 3.0);
     m.forward_from(&base, &[0.0, 0.0], &mut s).unwrap();
     let tip = m.point_position(&s, m.point_index("tip").unwrap()).unwrap();
@@ -301,7 +271,12 @@ fn malformed_urdf_is_an_error_naming_the_element() {
 
     assert!(matches!(err("<robot"), Error::UrdfParse { .. }));
     assert!(matches!(err(&robot(String::new())), Error::NoLinks));
-    match err(&robot(format!("{}{}{}", link("a"), link("b"), joint("j", "a", "zz")))) {
+    match err(&robot(format!(
+        "{}{}{}",
+        link("a"),
+        link("b"),
+        joint("j", "a", "zz")
+    ))) {
         Error::MissingLink { joint, role, link } => {
             assert_eq!((joint.as_str(), role, link.as_str()), ("j", "child", "zz"))
         }
@@ -315,21 +290,34 @@ fn malformed_urdf_is_an_error_naming_the_element() {
     assert!(matches!(
         err(&robot(format!(
             "{}{}{}{}{}{}",
-            link("a"), link("b"), link("c"),
-            joint("j1", "a", "b"), joint("j2", "b", "c"), joint("j3", "c", "b")
+            link("a"),
+            link("b"),
+            link("c"),
+            joint("j1", "a", "b"),
+            joint("j2", "b", "c"),
+            joint("j3", "c", "b")
         ))),
         Error::MultipleParents { .. }
     ));
     // b ⇄ c cycle beside root a.
     match err(&robot(format!(
         "{}{}{}{}{}",
-        link("a"), link("b"), link("c"), joint("j1", "b", "c"), joint("j2", "c", "b")
+        link("a"),
+        link("b"),
+        link("c"),
+        joint("j1", "b", "c"),
+        joint("j2", "c", "b")
     ))) {
         Error::RootCount { .. } | Error::Cycle { .. } => {}
         e => panic!("{e:?}"),
     }
     assert!(matches!(
-        err(&robot(format!("{}{}{}", link("a"), link("a"), joint("j", "a", "a")))),
+        err(&robot(format!(
+            "{}{}{}",
+            link("a"),
+            link("a"),
+            joint("j", "a", "a")
+        ))),
         Error::DuplicateName { what: "link", .. }
     ));
     let zero_axis = robot(format!(
@@ -350,12 +338,14 @@ fn malformed_urdf_is_an_error_naming_the_element() {
         link("b")
     ));
     assert!(matches!(err(&inverted), Error::InvalidValue { .. }));
-    let bad_mimic = robot(format!(
-        r#"{}{}{}<joint name="m" type="revolute"><parent link="a"/><child link="c"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="ghost"/></joint>"#,
-        link("a"),
-        link("b"),
-        link("c")
-    ) + "");
+    let bad_mimic = robot(
+        format!(
+            r#"{}{}{}<joint name="m" type="revolute"><parent link="a"/><child link="c"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="ghost"/></joint>"#,
+            link("a"),
+            link("b"),
+            link("c")
+        ) + "",
+    );
     let bad_mimic = bad_mimic.replace("</robot>", &format!("{}</robot>", joint("j", "a", "b")));
     assert!(matches!(err(&bad_mimic), Error::InvalidMimic { joint, .. } if joint == "m"));
     let bad_shape = robot(
@@ -386,7 +376,11 @@ fn planar_joints_expand_to_three_dof() {
     let p = s.link_pose(m.link_index("puck").unwrap()).unwrap();
     // Motion stays in the plane z = 0 and the rotation is about z.
     assert_relative_eq!(p.translation.z, 0.0, epsilon = 1e-15);
-    assert_relative_eq!(p.translation.vector.norm(), (0.09f64 + 0.04).sqrt(), epsilon = 1e-12);
+    assert_relative_eq!(
+        p.translation.vector.norm(),
+        (0.09f64 + 0.04).sqrt(),
+        epsilon = 1e-12
+    );
     assert_relative_eq!(p.rotation.angle(), 1.0, epsilon = 1e-12);
     check_jacobians(&m, 2, 5);
 }
