@@ -15,7 +15,15 @@ fn shipped_models_have_the_papers_degrees_of_freedom() {
     let upper = load("human_upper_body.urdf");
     assert_eq!(upper.dof(), 18); // 14 (paper 04) + 4 wrist joints for the generators
     assert_eq!(load("human_full_body.urdf").dof(), 24); // paper 05
-    for marker in ["sternum", "r_shoulder", "r_elbow", "r_wrist", "r_knuckles", "r_index_tip", "r_thumb_tip"] {
+    for marker in [
+        "sternum",
+        "r_shoulder",
+        "r_elbow",
+        "r_wrist",
+        "r_knuckles",
+        "r_index_tip",
+        "r_thumb_tip",
+    ] {
         upper.point_index(marker).unwrap();
     }
 }
@@ -104,11 +112,22 @@ fn ik_reaches_99_percent_of_1000_random_reachable_targets_of_the_arm() {
             position: world_from_link * nalgebra::Point3::from(offset),
             ..IkTarget::pose(link, &world_from_link)
         };
-        if solver.solve_with_restarts(&m, &full, &start, 10, &mut rng).unwrap().converged {
+        if solver
+            .solve_with_restarts(&m, &full, &start, 10, &mut rng)
+            .unwrap()
+            .converged
+        {
             pose_ok += 1;
         }
-        let position = IkTarget { orientation: None, ..full };
-        if solver.solve_with_restarts(&m, &position, &start, 10, &mut rng).unwrap().converged {
+        let position = IkTarget {
+            orientation: None,
+            ..full
+        };
+        if solver
+            .solve_with_restarts(&m, &position, &start, 10, &mut rng)
+            .unwrap()
+            .converged
+        {
             pos_ok += 1;
         }
     }

@@ -8,7 +8,10 @@ use robot_model::{Frame, Model};
 
 /// Loads a model shipped in `datasets/models/`.
 pub fn load(file: &str) -> Model {
-    let path = format!("{}/../../datasets/models/{file}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../../datasets/models/{file}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     Model::from_urdf_file(path).unwrap()
 }
 
@@ -82,4 +85,3 @@ pub fn check_jacobians(m: &Model, seed: u64, configurations: usize) {
         }
     }
 }
-
