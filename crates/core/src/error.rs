@@ -81,7 +81,7 @@ pub enum Error {
     NotSymmetric {
         /// Which matrix.
         what: &'static str,
-        /// Largest absolute difference between mirrored entries.
+        /// Largest absolute difference among the mirrored entries that fail the check.
         asymmetry: f64,
     },
     /// A matrix that must be symmetric positive definite is not.

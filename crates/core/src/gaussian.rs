@@ -9,6 +9,15 @@
 //!
 //! costs one triangular solve and no allocation when a scratch buffer is passed
 //! ([`Gaussian::log_pdf_with`]). The diagonal variant skips the solve entirely.
+//!
+//! A covariance must be symmetric to a relative tolerance of 1e-9 *per entry*:
+//! `|Σᵢⱼ - Σⱼᵢ| ≤ 1e-9 · max(√|Σᵢᵢ| √|Σⱼⱼ|, |Σᵢⱼ|, |Σⱼᵢ|)`, so the test does not depend
+//! on the units of the matrix, nor on the scale of other entries; what passes is
+//! replaced by its exactly symmetric part `(Σ + Σᵀ)/2`.
+//!
+//! Inputs are checked to be finite, and so are results: a Mahalanobis distance,
+//! log density or sample that overflows for finite but extreme input (say
+//! `x - μ ≈ 2·10³⁰⁸`) is an [`Error::NonFinite`], never an `Ok(NaN)` or `Ok(inf)`.
 
 use crate::error::{check_finite, Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -19,7 +28,8 @@ use serde::{Deserialize, Serialize};
 /// `ln(2π)`.
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
-/// Relative tolerance on `|Σ - Σᵀ|` before a covariance is rejected as asymmetric.
+/// Relative tolerance on `|Σᵢⱼ - Σⱼᵢ|`, per entry, before a covariance is rejected
+/// as asymmetric (see the module docs for the scale it is relative to).
 const SYMMETRY_TOLERANCE: f64 = 1e-9;
 
 /// How to make a sample covariance safely positive definite.
@@ -34,8 +44,16 @@ pub enum Regularization {
     EigenFloor(f64),
 }
 
-/// Checks that `cov` is square `d × d`, finite and symmetric (to a relative
-/// tolerance of 1e-9), and returns its exactly symmetric part `(Σ + Σᵀ)/2`.
+/// Checks that `cov` is square `d × d`, finite and symmetric, and returns its exactly
+/// symmetric part `(Σ + Σᵀ)/2`.
+///
+/// Symmetry is relative per entry pair: `|aᵢⱼ - aⱼᵢ| ≤ 1e-9 · sᵢⱼ` with
+/// `sᵢⱼ = max(√|aᵢᵢ| √|aⱼⱼ|, |aᵢⱼ|, |aⱼᵢ|)`. The geometric mean of the diagonal is the
+/// natural scale of a covariance entry (`|σᵢⱼ| ≤ σᵢ σⱼ` for a PSD matrix); the
+/// entries themselves take over where the diagonal is zero or tiny, so a zero
+/// diagonal neither rejects a symmetric pair nor accepts an asymmetric one. The
+/// square roots are taken separately so the product cannot overflow or underflow.
+/// The error reports the largest `|aᵢⱼ - aⱼᵢ|` among the pairs that fail.
 fn symmetric_part(cov: &DMatrix<f64>, d: usize) -> Result<DMatrix<f64>> {
     if cov.nrows() != d || cov.ncols() != d {
         return Err(Error::DimensionMismatch {
@@ -49,15 +67,28 @@ fn symmetric_part(cov: &DMatrix<f64>, d: usize) -> Result<DMatrix<f64>> {
         });
     }
     check_finite("covariance", cov.as_slice())?;
-    let scale = cov.amax().max(f64::MIN_POSITIVE);
-    let asymmetry = (cov - cov.transpose()).amax();
-    if asymmetry > SYMMETRY_TOLERANCE * scale.max(1.0) {
+    let mut asymmetry: Option<f64> = None;
+    for j in 0..d {
+        let sj = cov[(j, j)].abs().sqrt();
+        for i in (j + 1)..d {
+            let (a, b) = (cov[(i, j)], cov[(j, i)]);
+            let diff = (a - b).abs(); // may be ∞ for huge opposite entries: rejected
+            let scale = (cov[(i, i)].abs().sqrt() * sj).max(a.abs()).max(b.abs());
+            if diff > SYMMETRY_TOLERANCE * scale {
+                asymmetry = Some(asymmetry.map_or(diff, |w| w.max(diff)));
+            }
+        }
+    }
+    if let Some(asymmetry) = asymmetry {
         return Err(Error::NotSymmetric {
             what: "covariance",
             asymmetry,
         });
     }
-    Ok((cov + cov.transpose()) * 0.5)
+    // Halve before adding, so that two entries near f64::MAX do not overflow.
+    Ok(DMatrix::from_fn(d, d, |i, j| {
+        0.5 * cov[(i, j)] + 0.5 * cov[(j, i)]
+    }))
 }
 
 /// Applies a [`Regularization`] to a symmetric covariance matrix.
@@ -297,7 +328,13 @@ impl Gaussian {
     }
 
     /// Squared Mahalanobis distance `(x-μ)ᵀ Σ⁻¹ (x-μ)`, using `scratch` (length `d`)
-    /// for the triangular solve, so nothing is allocated.
+    /// for the triangular solve, so nothing is allocated. On return `scratch` holds
+    /// the whitened residual `L⁻¹ (x - μ)`.
+    ///
+    /// Errors: wrong lengths ([`Error::DimensionMismatch`]); a non-finite point
+    /// ([`Error::NonFinite`] naming it); a distance that overflows for finite input
+    /// ([`Error::NonFinite`] naming the first non-finite entry of the whitened
+    /// residual, or the distance itself).
     pub fn mahalanobis_sq_with(&self, x: &[f64], scratch: &mut [f64]) -> Result<f64> {
         let d = self.dim();
         if x.len() != d {
@@ -320,6 +357,7 @@ impl Gaussian {
             Factor::Diagonal(sd) => {
                 for i in 0..d {
                     let z = (x[i] - self.mean[i]) / sd[i];
+                    scratch[i] = z;
                     q += z * z;
                 }
             }
@@ -336,22 +374,58 @@ impl Gaussian {
                 }
             }
         }
+        if !q.is_finite() {
+            return Err(
+                match scratch
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .find(|(_, v)| !v.is_finite())
+                {
+                    Some((index, value)) => Error::NonFinite {
+                        what: "whitened residual L⁻¹ (x - μ) (overflow)",
+                        index,
+                        value,
+                    },
+                    None => Error::NonFinite {
+                        what: "squared Mahalanobis distance (overflow)",
+                        index: 0,
+                        value: q,
+                    },
+                },
+            );
+        }
         Ok(q)
     }
 
-    /// `log N(x; μ, Σ)` without allocating (`scratch` has length `d`).
+    /// `log N(x; μ, Σ)` without allocating (`scratch` has length `d`); fails as
+    /// [`Gaussian::mahalanobis_sq_with`] does.
     pub fn log_pdf_with(&self, x: &[f64], scratch: &mut [f64]) -> Result<f64> {
-        Ok(self.log_norm - 0.5 * self.mahalanobis_sq_with(x, scratch)?)
+        let l = self.log_norm - 0.5 * self.mahalanobis_sq_with(x, scratch)?;
+        // Finite by construction (finite log_norm, finite q ≥ 0); checked all the same.
+        if !l.is_finite() {
+            return Err(Error::NonFinite {
+                what: "log density",
+                index: 0,
+                value: l,
+            });
+        }
+        Ok(l)
     }
 
-    /// `log N(x; μ, Σ)`. Allocates a scratch vector for full covariances; use
-    /// [`Gaussian::log_pdf_with`] in hot loops.
+    /// `log N(x; μ, Σ)`. Allocates a scratch vector; use [`Gaussian::log_pdf_with`]
+    /// in hot loops. Fails as [`Gaussian::mahalanobis_sq_with`] does.
     pub fn log_pdf(&self, x: &[f64]) -> Result<f64> {
         let mut scratch = vec![0.0; self.dim()];
         self.log_pdf_with(x, &mut scratch)
     }
 
     /// One draw `μ + L z`, `z ~ N(0, I)`, written into `out` (length `d`).
+    ///
+    /// Errors: a wrong output length ([`Error::DimensionMismatch`]), or a draw that
+    /// is not finite ([`Error::NonFinite`] with its first such entry; `out` then
+    /// holds the partial result). For a validated Gaussian this needs `|μᵢ|` within
+    /// a rounding step of `f64::MAX`, but it is checked rather than assumed.
     pub fn sample_into<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) -> Result<()> {
         let d = self.dim();
         if out.len() != d {
@@ -378,15 +452,14 @@ impl Gaussian {
                 }
             }
         }
-        Ok(())
+        check_finite("sample (overflow)", out)
     }
 
-    /// One draw from the distribution.
-    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> DVector<f64> {
+    /// One draw from the distribution; fails as [`Gaussian::sample_into`] does.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<DVector<f64>> {
         let mut out = DVector::zeros(self.dim());
-        self.sample_into(rng, out.as_mut_slice())
-            .expect("output has the Gaussian's dimension by construction");
-        out
+        self.sample_into(rng, out.as_mut_slice())?;
+        Ok(out)
     }
 }
 
@@ -472,6 +545,114 @@ mod tests {
     }
 
     #[test]
+    fn symmetry_is_relative_per_entry() {
+        let m = dvector![0.0, 0.0];
+        // Tiny scale, 90 % asymmetric: |5e-10 - (-4e-10)| = 9e-10 against a pair scale
+        // max(√(1e-10 · 1e-10), 5e-10, 4e-10) = 5e-10. (An absolute 1e-9 let it pass.)
+        let tiny = dmatrix![1e-10, 5e-10; -4e-10, 1e-10];
+        match Gaussian::new(m.clone(), tiny.clone()) {
+            Err(Error::NotSymmetric { asymmetry, .. }) => {
+                assert_relative_eq!(asymmetry, 9e-10, max_relative = 1e-12)
+            }
+            other => panic!("unexpected {other:?}"),
+        }
+        assert!(matches!(
+            regularize_covariance(&tiny, Regularization::EigenFloor(1e-12)),
+            Err(Error::NotSymmetric { .. })
+        ));
+        // The same matrix in other units is treated the same.
+        assert!(Gaussian::new(m.clone(), tiny * 1e20).is_err());
+        // Large scale, rounding-level asymmetry (relative 1e-12): accepted and symmetrised.
+        let big = dmatrix![4e6, 2e6 * (1.0 + 1e-12); 2e6, 3e6];
+        let g = Gaussian::new(m.clone(), big).unwrap();
+        let c = g.covariance();
+        assert_eq!(c[(0, 1)], c[(1, 0)]);
+        assert_relative_eq!(c[(0, 1)], 2e6, max_relative = 1e-12);
+        // Mixed scales: the pair is judged by √(Σ₀₀ Σ₁₁) = 1, not by max |Σ| = 1e6 —
+        // a 1e-3 asymmetry in a 1e-3 covariance is 100 %, and is rejected ...
+        assert!(matches!(
+            Gaussian::new(m.clone(), dmatrix![1e6, 1e-3; 2e-3, 1e-6]),
+            Err(Error::NotSymmetric { .. })
+        ));
+        // ... while rounding-level asymmetry there passes.
+        assert!(Gaussian::new(m.clone(), dmatrix![1e6, 1e-3; 1e-3 * (1.0 + 1e-12), 1e-6]).is_ok());
+        // Zero diagonals: a symmetric pair is accepted, an asymmetric one is not, however
+        // small; and all zeros are symmetric.
+        let floor = Regularization::EigenFloor(0.1);
+        assert!(regularize_covariance(&dmatrix![0.0, 1.0; 1.0, 0.0], floor).is_ok());
+        assert!(matches!(
+            regularize_covariance(&dmatrix![0.0, 1e-300; 0.0, 0.0], floor),
+            Err(Error::NotSymmetric { .. })
+        ));
+        assert!(regularize_covariance(&DMatrix::zeros(2, 2), floor).is_ok());
+        // Entries near f64::MAX: symmetric accepted without overflow, opposite rejected.
+        let huge = f64::MAX / 2.0;
+        let s = regularize_covariance(
+            &dmatrix![f64::MAX, huge; huge, f64::MAX],
+            Regularization::None,
+        )
+        .unwrap();
+        assert_eq!(s[(0, 1)], huge);
+        assert!(matches!(
+            regularize_covariance(
+                &dmatrix![f64::MAX, huge; -huge, f64::MAX],
+                Regularization::None
+            ),
+            Err(Error::NotSymmetric { .. })
+        ));
+    }
+
+    #[test]
+    fn overflowing_densities_are_errors() {
+        // Finite input, x - μ = 2e308 overflows: no Ok(NaN) from the triangular solve.
+        let g = Gaussian::new(dvector![-1e308, -1e308], dmatrix![1.0, 0.5; 0.5, 1.0]).unwrap();
+        let x = [1e308, 1e308];
+        let mut scratch = [0.0; 2];
+        assert!(matches!(
+            g.log_pdf(&x),
+            Err(Error::NonFinite { index: 0, .. })
+        ));
+        assert!(matches!(
+            g.mahalanobis_sq_with(&x, &mut scratch),
+            Err(Error::NonFinite { .. })
+        ));
+        let d = Gaussian::diagonal(dvector![-1e308, 0.0], dvector![1.0, 1.0]).unwrap();
+        assert!(matches!(
+            d.log_pdf(&[1e308, 0.0]),
+            Err(Error::NonFinite { index: 0, .. })
+        ));
+        // A finite whitened residual whose square overflows: z = 1e160 for a subnormal
+        // variance (sd = 1e-160).
+        let narrow = Gaussian::diagonal(dvector![0.0], dvector![1e-320]).unwrap();
+        assert!(matches!(
+            narrow.log_pdf(&[1.0]),
+            Err(Error::NonFinite { .. })
+        ));
+        // Within range the answers stay finite: q = 1e300 / 1 at x - μ = 1e150.
+        let unit = Gaussian::new(dvector![0.0], DMatrix::identity(1, 1)).unwrap();
+        assert_relative_eq!(
+            unit.log_pdf(&[1e150]).unwrap(),
+            -0.5 * (LN_2PI + 1e300),
+            max_relative = 1e-15
+        );
+    }
+
+    #[test]
+    fn samples_are_checked() {
+        let g = Gaussian::new(dvector![f64::MAX, -f64::MAX], DMatrix::identity(2, 2)).unwrap();
+        let mut rng = rng_from_seed(3);
+        for _ in 0..100 {
+            let s = g.sample(&mut rng).unwrap();
+            assert!(s.iter().all(|v| v.is_finite()));
+        }
+        let mut out = [0.0; 3];
+        assert!(matches!(
+            g.sample_into(&mut rng, &mut out),
+            Err(Error::DimensionMismatch { .. })
+        ));
+    }
+
+    #[test]
     fn regularisation_makes_singular_covariances_usable() {
         let singular = dmatrix![1.0, 1.0; 1.0, 1.0]; // eigenvalues 0 and 2
         assert!(Gaussian::new(dvector![0.0, 0.0], singular.clone()).is_err());
@@ -496,7 +677,7 @@ mod tests {
         let g = Gaussian::new(dvector![1.0, 2.0, 3.0], cov.clone()).unwrap();
         let mut rng = rng_from_seed(11);
         let samples: Vec<Vec<f64>> = (0..40_000)
-            .map(|_| g.sample(&mut rng).as_slice().to_vec())
+            .map(|_| g.sample(&mut rng).unwrap().as_slice().to_vec())
             .collect();
         let fit = Gaussian::from_samples(&samples, Regularization::None).unwrap();
         // Standard error of a mean ≈ σ/√n ≤ 0.5/200 = 0.0025; allow 4 s.e.

@@ -130,8 +130,8 @@ proptest! {
         x in -0.3..0.3f64, y in -0.3..0.3f64, z in 0.4..3.0f64,
     ) {
         // A point in front of the left camera, expressed in world coordinates.
-        let p = rig.left().world_from_camera * Point3::new(x, y, z);
-        prop_assume!(rig.right().camera_from_world(&p).z > 0.1);
+        let p = rig.left().world_from_camera() * Point3::new(x, y, z);
+        prop_assume!(rig.right().camera_from_world(&p).unwrap().z > 0.1);
         let (pl, pr) = rig.project_ideal(&p).unwrap();
         // Epipolar constraint (paper 06 eq. 6) and distance (eq. 7).
         let f = rig.fundamental();
