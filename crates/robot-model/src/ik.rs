@@ -82,7 +82,9 @@ pub struct IkParams {
     pub min_damping: f64,
     /// Largest damping: beyond it the attempt counts as stalled.
     pub max_damping: f64,
-    /// Weights of the error components `[x, y, z, rx, ry, rz]` (≥ 0).
+    /// Weights of the error components `[x, y, z, rx, ry, rz]` (≥ 0). An axis with
+    /// weight 0 is not controlled: it is left out of the step and of the tolerance
+    /// check (position-only targets drop the rotation axes automatically).
     pub weights: [f64; 6],
     /// Optional posture term.
     pub posture: Option<Posture>,
@@ -123,8 +125,13 @@ pub struct IkSolution {
     pub attempts: usize,
 }
 
-/// A reusable IK solver: holds its work buffers, so solving allocates only the
-/// returned configuration.
+/// A reusable IK solver: holds its work buffers, so an iteration allocates nothing
+/// ([`IkSolver::solve`] allocates only the returned configuration; each restart of
+/// [`IkSolver::solve_with_restarts`] also draws a start configuration).
+///
+/// The posture term acts while the task is being solved: a solve that starts within
+/// tolerance returns at once, so along a warm-started trajectory the posture pulls
+/// only when the target moves.
 #[derive(Debug, Clone)]
 pub struct IkSolver {
     params: IkParams,
@@ -163,6 +170,15 @@ impl IkSolver {
         positive("initial_damping", params.initial_damping)?;
         positive("min_damping", params.min_damping)?;
         positive("max_damping", params.max_damping)?;
+        if !(params.min_damping <= params.initial_damping
+            && params.initial_damping <= params.max_damping)
+        {
+            return Err(Error::InvalidParameter {
+                name: "initial_damping",
+                value: params.initial_damping,
+                reason: "damping must satisfy min_damping <= initial_damping <= max_damping",
+            });
+        }
         if params.max_iterations == 0 {
             return Err(Error::InvalidParameter {
                 name: "max_iterations",
@@ -236,7 +252,16 @@ impl IkSolver {
             w[4].sqrt() * er.y,
             w[5].sqrt() * er.z,
         );
-        (e, ep.norm(), er.norm())
+        // Tolerances apply to the axes that are controlled (weight > 0) only.
+        let masked = |v: &Vector3<f64>, o: usize| {
+            Vector3::new(
+                if w[o] > 0.0 { v.x } else { 0.0 },
+                if w[o + 1] > 0.0 { v.y } else { 0.0 },
+                if w[o + 2] > 0.0 { v.z } else { 0.0 },
+            )
+            .norm()
+        };
+        (e, masked(&ep, 0), masked(&er, 3))
     }
 
     fn converged(&self, pos: f64, rot: f64, target: &IkTarget) -> bool {

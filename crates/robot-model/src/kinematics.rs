@@ -94,15 +94,7 @@ impl Model {
         state: &mut State,
     ) -> Result<()> {
         self.check_configuration(q)?;
-        if state.poses.len() != self.links().len()
-            || state.joint_frames.len() != self.joints().len()
-        {
-            return Err(Error::BufferSize {
-                what: "kinematic state (made for another model)",
-                expected: self.links().len(),
-                got: state.poses.len(),
-            });
-        }
+        self.check_state(state)?;
         state.base = *world_from_root;
         state.poses[0] = *world_from_root;
         for (j, joint) in self.joints().iter().enumerate() {
@@ -162,8 +154,23 @@ impl Model {
             .collect()
     }
 
+    /// Checks that `state` was made for this model.
+    fn check_state(&self, state: &State) -> Result<()> {
+        if state.poses.len() != self.links().len()
+            || state.joint_frames.len() != self.joints().len()
+        {
+            return Err(Error::BufferSize {
+                what: "kinematic state (made for another model)",
+                expected: self.links().len(),
+                got: state.poses.len(),
+            });
+        }
+        Ok(())
+    }
+
     /// World position of attached point `point` (see [`Model::points`]).
     pub fn point_position(&self, state: &State, point: usize) -> Result<Point3<f64>> {
+        self.check_state(state)?;
         let p = self
             .points()
             .get(point)
@@ -185,6 +192,7 @@ impl Model {
         frame: Frame,
         out: &mut Matrix6xX<f64>,
     ) -> Result<()> {
+        self.check_state(state)?;
         if link >= self.links().len() {
             return Err(Error::UnknownLink {
                 name: format!("#{link}"),

@@ -197,7 +197,9 @@ pub struct JointDesc {
     pub origin: Isometry3<f64>,
     /// Axis in the joint frame (normalised by the builder; must be non-zero for moving joints).
     pub axis: [f64; 3],
-    /// Limits (required for revolute and prismatic joints).
+    /// Limits; `None` means unbounded (the URDF loader requires `<limit>` for revolute
+    /// and prismatic joints, as the URDF specification does). Ignored for floating and
+    /// planar joints, whose expanded joints are unbounded.
     pub limits: Option<Limits>,
     /// `(followed joint, multiplier, offset)` for mimic joints.
     pub mimic: Option<(String, f64, f64)>,
@@ -211,6 +213,9 @@ pub struct Model {
     joints: Vec<Joint>,
     /// Joint index of each configuration entry.
     dof_joints: Vec<usize>,
+    /// Effective limits of each configuration entry: the joint's own limits
+    /// intersected with those of the mimic joints that follow it.
+    dof_bounds: Vec<Option<Limits>>,
     points: Vec<AttachedPoint>,
 }
 
@@ -366,16 +371,42 @@ impl Model {
         if link_descs.is_empty() {
             return Err(Error::NoLinks);
         }
-        // Validate floating/planar axes before expansion replaces them.
+        // Validate floating/planar joints before expansion replaces them.
         for j in &joint_descs {
             if j.kind == JointType::Planar {
                 check_axis(&j.name, j.axis)?;
             }
+            if j.kind != JointType::Floating && j.kind != JointType::Planar {
+                continue;
+            }
+            if let Some((src, ..)) = &j.mimic {
+                return Err(Error::InvalidMimic {
+                    joint: j.name.clone(),
+                    source_joint: src.clone(),
+                    reason: "floating and planar joints cannot mimic",
+                });
+            }
         }
         let joint_descs = expand(&mut link_descs, joint_descs);
 
+        if let Some(j) = joint_descs.iter().find(|j| j.name.is_empty()) {
+            return Err(Error::InvalidValue {
+                element: format!("joint {} -> {}", j.parent, j.child),
+                field: "name",
+                value: 0.0,
+                reason: "names must not be empty",
+            });
+        }
         let mut link_index: HashMap<&str, usize> = HashMap::new();
         for (i, l) in link_descs.iter().enumerate() {
+            if l.name.is_empty() {
+                return Err(Error::InvalidValue {
+                    element: format!("link #{i}"),
+                    field: "name",
+                    value: 0.0,
+                    reason: "names must not be empty",
+                });
+            }
             if link_index.insert(l.name.as_str(), i).is_some() {
                 return Err(Error::DuplicateName {
                     what: "link",
@@ -526,15 +557,18 @@ impl Model {
             links,
             joints,
             dof_joints: Vec::new(),
+            dof_bounds: Vec::new(),
             points: Vec::new(),
         };
-        model.number_dofs();
+        model.number_dofs()?;
         model.collect_marker_points()?;
         Ok(model)
     }
 
-    /// Assigns configuration indices to the active joints, in joint order.
-    fn number_dofs(&mut self) {
+    /// Assigns configuration indices to the active joints, in joint order, and their
+    /// effective limits (own limits ∩ the limits of their mimic followers mapped back
+    /// through `(v - offset) / multiplier`).
+    fn number_dofs(&mut self) -> Result<()> {
         self.dof_joints.clear();
         for (i, j) in self.joints.iter_mut().enumerate() {
             j.dof = (j.kind.is_moving() && j.mimic.is_none()).then(|| {
@@ -542,6 +576,51 @@ impl Model {
                 self.dof_joints.len() - 1
             });
         }
+        self.dof_bounds = self
+            .dof_joints
+            .iter()
+            .map(|&j| self.joints[j].limits)
+            .collect();
+        for follower in &self.joints {
+            let (Some(m), Some(l)) = (follower.mimic, follower.limits) else {
+                continue;
+            };
+            let Some(k) = self.joints[m.source].dof else {
+                continue;
+            };
+            let bad = |reason| Error::InvalidMimic {
+                joint: follower.name.clone(),
+                source_joint: self.joints[m.source].name.clone(),
+                reason,
+            };
+            if m.multiplier == 0.0 {
+                if m.offset < l.lower || m.offset > l.upper {
+                    return Err(bad(
+                        "a zero multiplier puts the follower outside its limits",
+                    ));
+                }
+                continue;
+            }
+            let (a, b) = (
+                (l.lower - m.offset) / m.multiplier,
+                (l.upper - m.offset) / m.multiplier,
+            );
+            let (lo, hi) = (a.min(b), a.max(b));
+            let bound = self.dof_bounds[k].get_or_insert(Limits {
+                lower: f64::NEG_INFINITY,
+                upper: f64::INFINITY,
+                velocity: f64::INFINITY,
+                effort: f64::INFINITY,
+            });
+            bound.lower = bound.lower.max(lo);
+            bound.upper = bound.upper.min(hi);
+            if !(bound.lower <= bound.upper) {
+                return Err(bad(
+                    "the follower's limits leave the followed joint no range",
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn collect_marker_points(&mut self) -> Result<()> {
@@ -759,18 +838,20 @@ impl Model {
         Ok(())
     }
 
-    /// Clamps every active joint into its limits, in place.
+    /// Clamps every active joint into its effective limits ([`Model::dof_limits`]), in place.
     pub fn clamp(&self, q: &mut [f64]) {
-        for (k, v) in q.iter_mut().enumerate() {
-            if let Some(l) = self.dof_joints.get(k).and_then(|&j| self.joints[j].limits) {
+        for (v, l) in q.iter_mut().zip(&self.dof_bounds) {
+            if let Some(l) = l {
                 *v = v.clamp(l.lower, l.upper);
             }
         }
     }
 
-    /// Position limits of configuration entry `k` (`None` when unbounded).
+    /// Effective position limits of configuration entry `k` (`None` when unbounded):
+    /// the joint's own limits intersected with those of the mimic joints following it,
+    /// so that a configuration within them keeps every joint within its limits.
     pub fn dof_limits(&self, k: usize) -> Option<Limits> {
-        self.dof_joint(k).and_then(|j| j.limits)
+        self.dof_bounds.get(k).copied().flatten()
     }
 
     /// A configuration drawn uniformly within the limits; unbounded revolute joints
@@ -780,8 +861,15 @@ impl Model {
         (0..self.dof())
             .map(|k| {
                 let j = &self.joints[self.dof_joints[k]];
-                let (lo, hi) = match (j.limits, j.kind) {
-                    (Some(l), _) => (l.lower, l.upper),
+                let (lo, hi) = match (self.dof_limits(k), j.kind) {
+                    (Some(l), _) if l.lower.is_finite() && l.upper.is_finite() => {
+                        (l.lower, l.upper)
+                    }
+                    (Some(l), JointKind::Prismatic) => (l.lower.max(-1.0), l.upper.min(1.0)),
+                    (Some(l), _) => (
+                        l.lower.max(-std::f64::consts::PI),
+                        l.upper.min(std::f64::consts::PI),
+                    ),
                     (None, JointKind::Prismatic) => (-1.0, 1.0),
                     (None, _) => (-std::f64::consts::PI, std::f64::consts::PI),
                 };
@@ -837,7 +925,7 @@ impl Model {
                     value,
                 });
             }
-            if let Some(l) = joint.limits {
+            if let Some(l) = joint.dof.and_then(|k| self.dof_limits(k)) {
                 if value < l.lower || value > l.upper {
                     return Err(Error::JointOutOfLimit {
                         joint: name.to_owned(),
@@ -846,6 +934,12 @@ impl Model {
                         upper: l.upper,
                     });
                 }
+            }
+            if values[j].is_some() {
+                return Err(Error::DuplicateName {
+                    what: "locked joint",
+                    name: name.to_owned(),
+                });
             }
             values[j] = Some(value);
         }
@@ -863,7 +957,7 @@ impl Model {
                 joint.limits = None;
             }
         }
-        reduced.number_dofs();
+        reduced.number_dofs()?;
         Ok(reduced)
     }
 
@@ -943,6 +1037,13 @@ fn check_limits(joint: &str, kind: JointKind, limits: Option<Limits>) -> Result<
                     "limit upper",
                     l.upper,
                     "revolute and prismatic joints need <limit> with lower < upper",
+                ));
+            }
+            if !(l.upper - l.lower).is_finite() {
+                return Err(invalid(
+                    "limit upper",
+                    l.upper,
+                    "the range upper - lower overflows",
                 ));
             }
             Ok(Some(l))

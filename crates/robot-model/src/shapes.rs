@@ -749,7 +749,8 @@ impl BodyShapes {
     /// lowest shape index on ties). `None` when there are no shapes or `p` is not
     /// finite. Allocates nothing.
     pub fn closest_point(&self, poses: &ShapePoses, p: &Point3<f64>) -> Option<SurfacePoint> {
-        if !p.iter().all(|x| x.is_finite()) {
+        // Poses made for other shapes (another model) have no meaningful answer.
+        if poses.world_from_local.len() != self.shapes.len() || !p.iter().all(|x| x.is_finite()) {
             return None;
         }
         let placed = || self.shapes.iter().zip(&poses.world_from_local).enumerate();

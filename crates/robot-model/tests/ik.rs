@@ -221,3 +221,39 @@ fn bad_settings_and_targets_are_errors() {
     let wrong_link = IkTarget { link: 99, ..ok };
     assert!(solver.solve(&m, &wrong_link, &q0).is_err());
 }
+
+#[test]
+fn uncontrolled_axes_are_left_out_of_the_tolerance() {
+    let m = Model::from_urdf_str(ARM).unwrap();
+    let hand = m.link_index("hand").unwrap();
+    let params = IkParams {
+        weights: [1.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        ..IkParams::default()
+    };
+    let mut solver = IkSolver::new(&m, params).unwrap();
+    let mut rng = rng_from_seed(8);
+    let mut s = m.new_state();
+    let mut ok = 0;
+    for _ in 0..50 {
+        let q = m.random_configuration(&mut rng);
+        m.forward(&q, &mut s).unwrap();
+        // Move the goal 5 cm in z: unreachable in z, irrelevant with weight 0.
+        let goal = s.link_pose(hand).unwrap() * Point3::origin() + Vector3::new(0.0, 0.0, 0.05);
+        let target = IkTarget::position(hand, Vector3::zeros(), goal);
+        let sol = solver
+            .solve_with_restarts(&m, &target, &m.neutral_configuration(), 5, &mut rng)
+            .unwrap();
+        if sol.converged {
+            ok += 1;
+            m.forward(&sol.q, &mut s).unwrap();
+            let p = s.link_pose(hand).unwrap().translation.vector;
+            assert!((p.x - goal.x).hypot(p.y - goal.y) <= 1e-4);
+        }
+    }
+    assert!(ok >= 49, "{ok}/50");
+    let bad = IkParams {
+        initial_damping: 1e4,
+        ..IkParams::default()
+    };
+    assert!(IkSolver::new(&m, bad).is_err());
+}

@@ -308,7 +308,7 @@ fn malformed_urdf_is_an_error_naming_the_element() {
         joint("j1", "b", "c"),
         joint("j2", "c", "b")
     ))) {
-        Error::RootCount { .. } | Error::Cycle { .. } => {}
+        Error::Cycle { links } => assert_eq!(links, vec!["b".to_string(), "c".to_string()]),
         e => panic!("{e:?}"),
     }
     assert!(matches!(
@@ -383,4 +383,109 @@ fn planar_joints_expand_to_three_dof() {
     );
     assert_relative_eq!(p.rotation.angle(), 1.0, epsilon = 1e-12);
     check_jacobians(&m, 2, 5);
+}
+
+#[test]
+fn more_malformed_models_are_named_errors() {
+    let rev = |name: &str, p: &str, c: &str, limit: &str| {
+        format!(
+            r#"<joint name="{name}" type="revolute"><parent link="{p}"/><child link="{c}"/><axis xyz="0 0 1"/>{limit}</joint>"#
+        )
+    };
+    let lim = r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#;
+    let robot =
+        |body: String| format!(r#"<robot name="r"><link name="a"/><link name="b"/>{body}</robot>"#);
+    // Self-loop: b is its own parent; a is the only root and b is unreachable.
+    assert!(matches!(
+        err(&robot(rev("j", "b", "b", lim))),
+        Error::Cycle { .. }
+    ));
+    // A joint whose child is the root: no link is left without a parent.
+    assert!(matches!(
+        err(&robot(rev("j1", "a", "b", lim) + &rev("j2", "b", "a", lim))),
+        Error::RootCount { roots } if roots.is_empty()
+    ));
+    // Limits whose range overflows, NaN limits, lower == upper.
+    for bad in [
+        r#"<limit lower="-1e308" upper="1e308" effort="1" velocity="1"/>"#,
+        r#"<limit lower="NaN" upper="1" effort="1" velocity="1"/>"#,
+        r#"<limit lower="0.5" upper="0.5" effort="1" velocity="1"/>"#,
+    ] {
+        assert!(
+            matches!(err(&robot(rev("j", "a", "b", bad))), Error::InvalidValue { ref element, .. } if element == "j"),
+            "{bad}"
+        );
+    }
+    // A mimic of a mimic.
+    let chain = format!(
+        r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/><link name="d"/>{}{}{}</robot>"#,
+        rev("j1", "a", "b", lim),
+        rev("j2", "b", "c", &format!(r#"{lim}<mimic joint="j1"/>"#)),
+        rev("j3", "c", "d", &format!(r#"{lim}<mimic joint="j2"/>"#)),
+    );
+    assert!(matches!(err(&chain), Error::InvalidMimic { joint, .. } if joint == "j3"));
+    // Empty names, negative capsule length, spherical joints.
+    assert!(matches!(
+        err(r#"<robot name="r"><link name=""/></robot>"#),
+        Error::InvalidValue { field: "name", .. }
+    ));
+    assert!(matches!(
+        err(r#"<robot name="r"><link name="a"><collision><geometry><capsule radius="0.1" length="-1"/></geometry></collision></link></robot>"#),
+        Error::InvalidValue { element, .. } if element == "a"
+    ));
+    assert!(matches!(
+        err(&robot(r#"<joint name="s" type="spherical"><parent link="a"/><child link="b"/></joint>"#.into())),
+        Error::UnsupportedJoint { joint, .. } if joint == "s"
+    ));
+}
+
+#[test]
+fn mimic_followers_limit_their_source() {
+    // j2 = 2 j1 with |j2| <= 0.1, so j1 is effectively limited to |j1| <= 0.05.
+    let urdf = r#"<robot name="m"><link name="a"/><link name="b"/><link name="c"/>
+      <joint name="j1" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+        <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.5 0 0"/><axis xyz="0 0 1"/>
+        <limit lower="-0.1" upper="0.1" effort="1" velocity="1"/><mimic joint="j1" multiplier="2"/></joint>
+    </robot>"#;
+    let m = Model::from_urdf_str(urdf).unwrap();
+    let l = m.dof_limits(0).unwrap();
+    assert_relative_eq!(l.lower, -0.05);
+    assert_relative_eq!(l.upper, 0.05);
+    let mut q = vec![0.9];
+    m.clamp(&mut q);
+    assert_eq!(q, vec![0.05]);
+    m.check_limits(&q).unwrap();
+    assert!(matches!(
+        m.with_locked_joints(&[("j1", 0.9)]),
+        Err(Error::JointOutOfLimit { .. })
+    ));
+    assert!(matches!(
+        m.with_locked_joints(&[("j1", 0.01), ("j1", 0.02)]),
+        Err(Error::DuplicateName { .. })
+    ));
+    let mut rng = rng_from_seed(1);
+    for _ in 0..100 {
+        m.check_limits(&m.random_configuration(&mut rng)).unwrap();
+    }
+}
+
+#[test]
+fn states_of_other_models_are_errors_not_panics() {
+    let m = Model::from_urdf_str(PLANAR).unwrap();
+    let other = Model::from_urdf_str(MIXED).unwrap();
+    let s = other.new_state();
+    let mut j = m.new_jacobian();
+    assert!(matches!(
+        m.point_position(&s, 0),
+        Err(Error::BufferSize { .. })
+    ));
+    assert!(matches!(
+        m.jacobian_into(&s, 1, &Vector3::zeros(), Frame::World, &mut j),
+        Err(Error::BufferSize { .. })
+    ));
+    assert!(matches!(
+        m.point_jacobian_into(&s, 0, Frame::Local, &mut j),
+        Err(Error::BufferSize { .. })
+    ));
 }
