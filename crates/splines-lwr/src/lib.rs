@@ -1,13 +1,11 @@
 #![doc = include_str!("../README.md")]
 
-/// Errors of `splines-lwr`.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum Error {
-    /// An error from `oac-core` (input validation, geometry, files).
-    #[error(transparent)]
-    Core(#[from] oac_core::Error),
-}
+pub mod banded;
+pub mod bspline;
+pub mod error;
+pub mod knots;
+pub mod lwr;
+pub mod retiming;
+pub mod sim;
 
-/// `Result` with this crate's [`Error`].
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub use error::{Error, Result};
