@@ -253,7 +253,7 @@ mod tests {
 
     #[test]
     fn reproduces_smooth_functions_and_refines_with_density() {
-        let f = |q: &[f64]| 0.4 + 0.05 * q[0] + 0.02 * (q[0] * q[1]).sin();
+        let f = |q: &[f64]| 0.4 + 0.05 * q[0] + 0.02 * (0.8 * q[0]).sin() * q[1].cos();
         let test: Vec<Vec<f64>> = grid(41, 21);
         let mut errs = Vec::new();
         for (nx, ny) in [(5, 3), (9, 5), (17, 9)] {
