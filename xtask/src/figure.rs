@@ -157,6 +157,156 @@ impl Figure {
     }
 }
 
+/// A scalar field over a regular grid, drawn as coloured cells with a colour bar.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatMap {
+    /// File-safe name: the PNG is `fig/<paper>[.quick]-<name>.png`.
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// x-axis label, with unit.
+    pub x_label: String,
+    /// y-axis label, with unit.
+    pub y_label: String,
+    /// Cell centres along x (increasing).
+    pub xs: Vec<f64>,
+    /// Cell centres along y (increasing).
+    pub ys: Vec<f64>,
+    /// Values, row-major over `ys × xs`: `values[iy * xs.len() + ix]`.
+    pub values: Vec<f64>,
+    /// Label of the colour scale, with unit.
+    pub value_label: String,
+}
+
+/// A colour from dark blue (0) through green to yellow (1), viridis-like.
+fn colormap(u: f64) -> RGBColor {
+    let stops = [
+        (0.0, (68.0, 1.0, 84.0)),
+        (0.25, (59.0, 82.0, 139.0)),
+        (0.5, (33.0, 145.0, 140.0)),
+        (0.75, (94.0, 201.0, 98.0)),
+        (1.0, (253.0, 231.0, 37.0)),
+    ];
+    let u = u.clamp(0.0, 1.0);
+    let k = stops
+        .iter()
+        .rposition(|s| s.0 <= u)
+        .unwrap_or(0)
+        .min(stops.len() - 2);
+    let (a, b) = (stops[k], stops[k + 1]);
+    let w = (u - a.0) / (b.0 - a.0);
+    let mix = |x: f64, y: f64| (x + w * (y - x)).round().clamp(0.0, 255.0) as u8;
+    RGBColor(
+        mix(a.1 .0, b.1 .0),
+        mix(a.1 .1, b.1 .1),
+        mix(a.1 .2, b.1 .2),
+    )
+}
+
+impl HeatMap {
+    /// Checks the name, the grid and that every value is finite.
+    pub fn check(&self) -> Result<()> {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            bail!("heat map name {:?} is not file-safe", self.name);
+        }
+        if self.xs.len() < 2 || self.ys.len() < 2 {
+            bail!("heat map {:?} needs at least a 2 × 2 grid", self.name);
+        }
+        if self.values.len() != self.xs.len() * self.ys.len() {
+            bail!(
+                "heat map {:?}: {} values for a {} × {} grid",
+                self.name,
+                self.values.len(),
+                self.xs.len(),
+                self.ys.len()
+            );
+        }
+        if let Some(v) = self.values.iter().find(|v| !v.is_finite()) {
+            bail!("heat map {:?}: non-finite value {v}", self.name);
+        }
+        Ok(())
+    }
+
+    /// Draws the map into a PNG of `width × height` pixels (colour scale from the
+    /// minimum to the 99th percentile, so one outlier does not wash out the map).
+    pub fn write_png(&self, path: &Path, width: u32, height: u32) -> Result<()> {
+        self.check()?;
+        register_font();
+        let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+        let mut sorted = self.values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let lo = sorted[0];
+        let hi = sorted[((sorted.len() - 1) as f64 * 0.99) as usize].max(lo + 1e-12);
+        let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (main, bar) = root.split_horizontally(width.saturating_sub(110));
+        let (nx, ny) = (self.xs.len(), self.ys.len());
+        let dx = (self.xs[nx - 1] - self.xs[0]) / (nx - 1) as f64;
+        let dy = (self.ys[ny - 1] - self.ys[0]) / (ny - 1) as f64;
+        let xr = (self.xs[0] - dx / 2.0)..(self.xs[nx - 1] + dx / 2.0);
+        let yr = (self.ys[0] - dy / 2.0)..(self.ys[ny - 1] + dy / 2.0);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(&self.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(xr, yr)
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(self.ys.iter().enumerate().flat_map(|(iy, &y)| {
+                self.xs.iter().enumerate().map(move |(ix, &x)| {
+                    let v = self.values[iy * nx + ix];
+                    let c = colormap((v - lo) / (hi - lo));
+                    Rectangle::new(
+                        [(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)],
+                        c.filled(),
+                    )
+                })
+            }))
+            .map_err(|e| err(&e))?;
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(40)
+            .margin_bottom(52)
+            .margin_right(8)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..1.0, lo..hi)
+            .map_err(|e| err(&e))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(&self.value_label)
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(|e| err(&e))?;
+        let steps = 100;
+        cb.draw_series((0..steps).map(|k| {
+            let a = lo + (hi - lo) * k as f64 / steps as f64;
+            let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colormap(k as f64 / steps as f64).filled(),
+            )
+        }))
+        .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +346,34 @@ mod tests {
             "suspiciously small PNG: {} bytes",
             bytes.len()
         );
+    }
+
+    #[test]
+    fn heat_maps_render_and_validate() {
+        let xs: Vec<f64> = (0..20).map(|i| i as f64 * 0.1).collect();
+        let ys: Vec<f64> = (0..10).map(|i| i as f64 * 0.1).collect();
+        let values: Vec<f64> = ys
+            .iter()
+            .flat_map(|y| xs.iter().map(move |x| x * y))
+            .collect();
+        let mut h = HeatMap {
+            name: "map".into(),
+            title: "error".into(),
+            x_label: "x (m)".into(),
+            y_label: "y (m)".into(),
+            xs,
+            ys,
+            values,
+            value_label: "cm".into(),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("h.png");
+        h.write_png(&path, 640, 400).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 5_000);
+        assert_eq!(colormap(0.0), RGBColor(68, 1, 84));
+        assert_eq!(colormap(1.0), RGBColor(253, 231, 37));
+        h.values.pop();
+        assert!(h.check().is_err());
     }
 
     #[test]

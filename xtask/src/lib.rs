@@ -6,3 +6,4 @@ pub mod figure;
 pub mod gen;
 pub mod registry;
 pub mod report;
+pub mod ude2007;

@@ -37,7 +37,7 @@ enum Command {
     },
     /// Run paper evaluations and write docs/results/.
     Eval {
-        /// Paper id (e.g. `01`, `01-ude2007`, or the crate name), or `all`.
+        /// Paper id (e.g. `01`, `ude2007`, or the crate name), or `all`.
         #[arg(default_value = "all")]
         paper: String,
         /// Small sizes for CI; compared with the `.quick.json` baselines.

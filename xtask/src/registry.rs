@@ -49,8 +49,10 @@ pub type GenFn = fn(dir: &Path, seed: u64) -> Result<serde_json::Value>;
 
 /// One of the report's papers.
 pub struct Paper {
-    /// Short id, the file stem of `docs/results/` (`01-ude2007`).
+    /// Short id, the file stem of `docs/results/` (`ude2007`).
     pub id: &'static str,
+    /// The paper's number in the report (`01`), also accepted as a selector.
+    pub number: &'static str,
     /// Paper title and venue.
     pub title: &'static str,
     /// The crate implementing it.
@@ -79,49 +81,56 @@ pub struct Dataset {
 /// Every paper of the report, in the report's order.
 pub const PAPERS: &[Paper] = &[
     Paper {
-        id: "01-ude2007",
+        id: "ude2007",
+        number: "01",
         title: "Ude et al., Synthesizing goal-directed actions from a library of example movements (Humanoids 2007)",
         krate: "splines-lwr",
         issue: 4,
-        eval: None,
+        eval: Some(crate::ude2007::eval),
     },
     Paper {
-        id: "02-herzog2008",
+        id: "herzog2008",
+        number: "02",
         title: "Herzog, Krüger, Grest, Parametric HMMs for recognition and synthesis of movements (tech. report 2008)",
         krate: "phmm",
         issue: 5,
         eval: None,
     },
     Paper {
-        id: "03-herzog2007",
+        id: "herzog2007",
+        number: "03",
         title: "Herzog, Krüger, Grest, Exemplar-based parametric HMMs (VMV 2007)",
         krate: "phmm",
         issue: 5,
         eval: None,
     },
     Paper {
-        id: "04-azad2007",
+        id: "azad2007",
+        number: "04",
         title: "Azad et al., Stereo-based markerless human motion capture for humanoid robot systems (ICRA 2007)",
         krate: "mocap-pf",
         issue: 8,
         eval: None,
     },
     Paper {
-        id: "05-grest2007",
+        id: "grest2007",
+        number: "05",
         title: "Grest & Krüger, Gradient-enhanced particle filter for vision-based motion capture (2007)",
         krate: "gepf",
         issue: 9,
         eval: None,
     },
     Paper {
-        id: "06-romero2008",
+        id: "romero2008",
+        number: "06",
         title: "Romero, Kragic, Kyrki, Argyros, DTW for binocular hand tracking and reconstruction (ICRA 2008)",
         krate: "contour-dtw",
         issue: 7,
         eval: None,
     },
     Paper {
-        id: "07-martinez2008",
+        id: "martinez2008",
+        number: "07",
         title: "Martínez & Kragic, Modeling and recognition of actions through motor primitives (ICRA 2008)",
         krate: "primitives-crf",
         issue: 6,
@@ -175,10 +184,10 @@ pub const DATASETS: &[Dataset] = &[
     },
 ];
 
-/// Papers matching `sel`: `all`, a full id, its two-digit number, or a crate name.
+/// Papers matching `sel`: `all`, an id (`ude2007`), its two-digit number, or a crate name.
 pub fn select_papers(sel: &str) -> Result<Vec<&'static Paper>> {
     select(PAPERS, sel, |p| {
-        sel == p.id || sel == p.krate || p.id.split('-').next() == Some(sel)
+        sel == p.id || sel == p.krate || sel == p.number
     })
 }
 
@@ -227,11 +236,9 @@ mod tests {
     #[test]
     fn selection_by_id_number_and_crate() {
         assert_eq!(select_papers("all").unwrap().len(), PAPERS.len());
-        assert_eq!(select_papers("01").unwrap()[0].id, "01-ude2007");
-        assert_eq!(
-            select_papers("06-romero2008").unwrap()[0].krate,
-            "contour-dtw"
-        );
+        assert_eq!(select_papers("01").unwrap()[0].id, "ude2007");
+        assert_eq!(select_papers("ude2007").unwrap()[0].number, "01");
+        assert_eq!(select_papers("romero2008").unwrap()[0].krate, "contour-dtw");
         assert_eq!(select_papers("phmm").unwrap().len(), 2);
         assert!(select_papers("99").is_err());
         assert!(select_datasets("nope").is_err());

@@ -6,7 +6,7 @@
 //! metric's unit: `--check` fails when `value` is worse than the baseline's value by
 //! more than the *baseline's* `tol` (a run cannot loosen its own tolerance).
 
-use crate::figure::Figure;
+use crate::figure::{Figure, HeatMap};
 use crate::registry::{EvalContext, Paper};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -35,7 +35,8 @@ pub struct Metric {
     pub unit: String,
     /// Improvement direction.
     pub better: Better,
-    /// Allowed worsening (absolute, in `unit`) before `--check` fails.
+    /// Allowed worsening (absolute, in `unit`) before `--check` fails; must be finite
+    /// (JSON has no infinity) — use `check: false` for figures not to compare.
     pub tol: f64,
     /// `false` for figures `--check` ignores (timings on noisy machines).
     #[serde(default = "yes")]
@@ -61,7 +62,7 @@ pub struct Table {
 /// The result of one paper's evaluation: what `docs/results/<paper>.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
-    /// Paper id (`01-ude2007`).
+    /// Paper id (`ude2007`).
     pub paper: String,
     /// Paper title.
     pub title: String,
@@ -87,6 +88,9 @@ pub struct Report {
     /// Figures, written as `fig/<stem>-<name>.png` beside the page (not in the JSON).
     #[serde(skip)]
     pub figures: Vec<Figure>,
+    /// Heat maps, written like the figures.
+    #[serde(skip)]
+    pub heatmaps: Vec<HeatMap>,
 }
 
 impl Table {
@@ -203,13 +207,13 @@ pub fn to_markdown(r: &Report) -> String {
         }
         s += "\n";
     }
-    for f in &r.figures {
-        s += &format!(
-            "![{}](fig/{}-{}.png)\n\n",
-            f.title,
-            stem(&r.paper, r.quick),
-            f.name
-        );
+    let figs = r
+        .figures
+        .iter()
+        .map(|f| (&f.title, &f.name))
+        .chain(r.heatmaps.iter().map(|h| (&h.title, &h.name)));
+    for (title, name) in figs {
+        s += &format!("![{title}](fig/{}-{name}.png)\n\n", stem(&r.paper, r.quick));
     }
     s += "## Metrics\n\n| metric | paper | ours | Δ | unit | better | tol |\n|---|---|---|---|---|---|---|\n";
     for (name, m) in &r.metrics {
@@ -343,11 +347,14 @@ pub fn run_evals(
 /// so an interrupted run never leaves a half-written baseline.
 pub fn write_report(r: &Report, dir: &Path, stem: &str) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    if !r.figures.is_empty() {
+    if !r.figures.is_empty() || !r.heatmaps.is_empty() {
         let fig_dir = dir.join("fig");
         std::fs::create_dir_all(&fig_dir)?;
         for f in &r.figures {
             f.write_png(&fig_dir.join(format!("{stem}-{}.png", f.name)), 900, 560)?;
+        }
+        for h in &r.heatmaps {
+            h.write_png(&fig_dir.join(format!("{stem}-{}.png", h.name)), 1000, 560)?;
         }
     }
     let json = serde_json::to_string_pretty(r)? + "\n";
@@ -408,7 +415,7 @@ mod tests {
 
     fn report(metrics: &[(&str, Metric)]) -> Report {
         Report {
-            paper: "00-test".into(),
+            paper: "test".into(),
             title: "test".into(),
             quick: true,
             seed: 1,
@@ -422,6 +429,7 @@ mod tests {
             notes: vec![],
             wall_time_s: 0.0,
             figures: vec![],
+            heatmaps: vec![],
         }
     }
 
@@ -509,7 +517,8 @@ mod tests {
         }
         let dir = tempfile::tempdir().unwrap();
         let paper = Paper {
-            id: "00-test",
+            id: "test",
+            number: "00",
             title: "test",
             krate: "none",
             issue: 0,
@@ -525,22 +534,22 @@ mod tests {
         assert!(run_evals(&[&paper], &ctx, dir.path(), true).is_err());
         let o = run_evals(&[&paper], &ctx, dir.path(), false).unwrap();
         assert_eq!(o.evaluated, 1);
-        let page = std::fs::read_to_string(dir.path().join("00-test.quick.md")).unwrap();
-        assert!(page.contains("![curve](fig/00-test.quick-curve.png)"));
-        assert!(dir.path().join("fig/00-test.quick-curve.png").exists());
-        assert!(dir.path().join("00-test.quick.json").exists());
-        assert!(dir.path().join("00-test.quick.md").exists());
+        let page = std::fs::read_to_string(dir.path().join("test.quick.md")).unwrap();
+        assert!(page.contains("![curve](fig/test.quick-curve.png)"));
+        assert!(dir.path().join("fig/test.quick-curve.png").exists());
+        assert!(dir.path().join("test.quick.json").exists());
+        assert!(dir.path().join("test.quick.md").exists());
         let o = run_evals(&[&paper], &ctx, dir.path(), true).unwrap();
         assert_eq!(o.regressions, 0);
         // A stricter baseline (committed by hand) makes the same run fail.
         let mut strict = report(&[("err", metric(0.5, Better::Lower, 0.1))]);
         strict.quick = true;
-        write_report(&strict, dir.path(), "00-test.quick").unwrap();
+        write_report(&strict, dir.path(), "test.quick").unwrap();
         let o = run_evals(&[&paper], &ctx, dir.path(), true).unwrap();
         assert_eq!(o.regressions, 1);
         // The baseline itself is untouched by a --check run.
         let kept: Report = serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join("00-test.quick.json")).unwrap(),
+            &std::fs::read_to_string(dir.path().join("test.quick.json")).unwrap(),
         )
         .unwrap();
         assert_eq!(kept.metrics["err"].value, 0.5);

@@ -413,8 +413,11 @@ impl BandedCholesky {
         DMatrix::from_fn(self.n, self.n, |i, j| self.l(i, j))
     }
 
-    /// `ln det A = 2 Σ ln L_ii`.
+    /// `ln det A = 2 Σ ln L_ii`; `NaN` when not factored.
     pub fn ln_det(&self) -> f64 {
+        if !self.factored {
+            return f64::NAN;
+        }
         2.0 * self
             .data
             .iter()

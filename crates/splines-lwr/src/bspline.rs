@@ -206,9 +206,15 @@ impl KnotVector {
         check_degree(degree)?;
         check_finite("knot vector domain", &[start, end])?;
         let width = end - start;
-        let interior: Vec<f64> = (1..intervals)
-            .map(|i| start + width * (i as f64 / intervals as f64))
-            .collect();
+        let mut interior = Vec::new();
+        interior
+            .try_reserve_exact(intervals - 1)
+            .map_err(|_| Error::InvalidParameter {
+                name: "intervals",
+                value: intervals as f64,
+                reason: "too many intervals to allocate",
+            })?;
+        interior.extend((1..intervals).map(|i| start + width * (i as f64 / intervals as f64)));
         Self::clamped(degree, start, end, &interior)
     }
 

@@ -10,19 +10,18 @@
 //! beside it, and inserting there again and again clusters knots without reducing the
 //! error elsewhere (and eventually leaves spans without data). The reason is the degree:
 //! a new knot `k` adds the truncated power `(s - k)⁵₊` to the spline space, which is
-//! tiny within a short distance of `k`, so a knot next to an existing knot — or next to
-//! a clamped end, where least-squares fits have their largest errors — adds almost no
-//! freedom where the error is. Two rules prevent it: (1) only *local maxima* of each
-//! example's error curve are candidates (the paper's "point of maximum error", read as
-//! a peak of `e_lij` along the movement), and (2) candidates closer than
-//! [`KnotParams::min_gap`] to an interior knot or than [`KnotParams::end_gap`] to
-//! either end are skipped; the largest admissible peak is inserted. Default gap: 0.05
-//! of the movement both between knots and from the ends (15-35 ms of a 0.3-0.7 s throw,
-//! 7-17 samples at 500 Hz, so every span keeps data — Schoenberg-Whitney). Measured on
-//! a smooth test family (`tests/lwr.rs`): with gaps of 0.01-0.02 the largest errors sit
-//! in the excluded end zones and the knots crawl inwards in steps of exactly the gap,
-//! stalling near 2.5e-4 after 20 knots; with 0.05 the error falls below 1e-5 in about a
-//! dozen knots.
+//! tiny within a short distance of `k` — so a knot next to an existing knot, or next to
+//! a clamped end (where least-squares fits have their largest errors), adds almost no
+//! freedom where the error is. The rule used here: candidates are the *local maxima*
+//! of each example's error curve, largest first (the paper's "point of maximum error");
+//! a candidate that keeps [`KnotParams::min_gap`] from every knot (ends included)
+//! becomes the new knot; one that does not bisects the knot span it lies in instead
+//! (if that span is at least twice the gap long), which refines exactly where the error
+//! is without clustering. Default gap 0.01 of the movement (2.5-6 ms of a 0.25-0.6 s
+//! throw, 1-3 samples at 500 Hz; every span keeps data — Schoenberg-Whitney).
+//! Measured (`tests/lwr.rs`, the throwing evaluation): with the plain rule and a gap,
+//! the knots crawl inwards from the ends in steps of exactly the gap and the error
+//! stalls; with span bisection the error falls steadily to the tolerance.
 
 use crate::bspline::{BSpline, KnotVector};
 use crate::error::{Error, Result};
@@ -38,10 +37,9 @@ pub struct KnotParams {
     pub tolerance: f64,
     /// Stop at this many interior knots.
     pub max_interior: usize,
-    /// Minimum distance (normalised time) between a new knot and existing interior knots.
+    /// Minimum distance (normalised time) between a new knot and the existing knots,
+    /// the ends 0 and 1 included.
     pub min_gap: f64,
-    /// Minimum distance (normalised time) between a new knot and the ends 0 and 1.
-    pub end_gap: f64,
 }
 
 impl Default for KnotParams {
@@ -50,8 +48,7 @@ impl Default for KnotParams {
             degree: 5,
             tolerance: 1e-4,
             max_interior: 40,
-            min_gap: 0.05,
-            end_gap: 0.05,
+            min_gap: 0.01,
         }
     }
 }
@@ -98,14 +95,12 @@ pub fn common_knots(
             reason: "must be finite and non-negative",
         });
     }
-    for (name, value) in [("min_gap", params.min_gap), ("end_gap", params.end_gap)] {
-        if !(value.is_finite() && value > 0.0 && value < 0.5) {
-            return Err(Error::InvalidParameter {
-                name,
-                value,
-                reason: "must lie in (0, 0.5)",
-            });
-        }
+    if !(params.min_gap.is_finite() && params.min_gap > 0.0 && params.min_gap < 0.25) {
+        return Err(Error::InvalidParameter {
+            name: "min_gap",
+            value: params.min_gap,
+            reason: "must lie in (0, 0.25)",
+        });
     }
     for ex in examples {
         if ex.points.len() != ex.s.len() * dim || ex.s.is_empty() {
@@ -160,17 +155,9 @@ pub fn common_knots(
                 reached_tolerance: false,
             });
         }
-        // The admissible sample of largest error: away from existing knots by min_gap.
-        let interior = kv.interior();
-        let admissible = |s: f64| {
-            s >= params.end_gap
-                && s <= 1.0 - params.end_gap
-                && interior.iter().all(|k| (k - s).abs() >= params.min_gap)
-        };
-        // Only local maxima of an example's error curve are candidates: the shoulder of
-        // a peak that sits inside an excluded zone is not a peak itself, so the
-        // extraction cannot crawl along it.
-        let candidate = errors
+        // Candidates: local maxima of each example's error curve (a peak of `e_lij`
+        // along the movement), largest first.
+        let mut peaks: Vec<(f64, f64)> = errors
             .iter()
             .flat_map(|e| {
                 (0..e.len()).filter_map(move |j| {
@@ -179,12 +166,30 @@ pub fn common_knots(
                     (left && right).then_some(e[j])
                 })
             })
-            .filter(|(_, s)| admissible(*s))
-            .fold(None::<(f64, f64)>, |best, (e2, s)| match best {
-                Some((be, bs)) if be > e2 || (be == e2 && bs <= s) => Some((be, bs)),
-                _ => Some((e2, s)),
-            });
-        let Some((_, s)) = candidate else {
+            .collect();
+        peaks.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+        // The largest peak becomes a knot if it keeps `min_gap` from every knot
+        // (the ends included); otherwise its knot span is bisected, if that span is
+        // at least 2 · min_gap long; otherwise the next peak is tried.
+        let distinct: Vec<f64> = {
+            let mut k = kv.knots().to_vec();
+            k.dedup();
+            k
+        };
+        let choice = peaks.iter().find_map(|&(_, s)| {
+            let i = distinct
+                .partition_point(|&k| k <= s)
+                .clamp(1, distinct.len() - 1);
+            let (a, b) = (distinct[i - 1], distinct[i]);
+            if s - a >= params.min_gap && b - s >= params.min_gap {
+                Some(s)
+            } else if b - a >= 2.0 * params.min_gap {
+                Some(0.5 * (a + b))
+            } else {
+                None
+            }
+        });
+        let Some(s) = choice else {
             return Ok(KnotResult {
                 knots: kv,
                 max_error,

@@ -3,6 +3,7 @@
 pub mod banded;
 pub mod bspline;
 pub mod error;
+pub mod eval;
 pub mod knots;
 pub mod lwr;
 pub mod retiming;

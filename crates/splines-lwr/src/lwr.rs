@@ -526,10 +526,10 @@ impl Library {
                         }
                     }
                 }
-                for c in 0..m1 {
+                for (c, zc) in z.iter().enumerate() {
                     let row = (k * m1 + c) * dim;
                     for e in 0..dim {
-                        ws.ll_rhs[row + e] += w * z[c] * r[k * dim + e];
+                        ws.ll_rhs[row + e] += w * zc * r[k * dim + e];
                     }
                 }
             }

@@ -119,6 +119,11 @@ impl GoalSpline {
                 }
             }
         }
+        // A tiny ridge picks the smallest coefficients where the data leave a direction
+        // undetermined (a coordinate all examples share).
+        for i in 0..n {
+            ata[(i, i)] += 1e-9 * scale;
+        }
         let chol = ata.cholesky().ok_or_else(|| Error::Singular {
             reason: format!(
                 "goal spline with {n} basis functions on {} examples: add smoothing (lambda > 0) or fewer basis functions",
@@ -157,10 +162,11 @@ impl GoalSpline {
             xs.dedup_by(|a, b| (*a - *b).abs() <= tol);
             let distinct = xs.len().min(MAX_BASIS_PER_DIM);
             let kv = if distinct < 2 || hi <= lo {
-                // A constant along this coordinate: one degree-0 basis function.
-                KnotVector::clamped(0, lo - 0.5, lo + 0.5, &[])?
+                // All examples share this coordinate: a linear basis over a unit range
+                // around it, which the smoothness penalty keeps flat.
+                KnotVector::uniform(1, lo - 0.5, lo + 0.5, 1)?
             } else {
-                let degree = (distinct - 1).min(3);
+                let degree = (distinct - 1).clamp(1, 3);
                 let intervals = distinct - degree;
                 KnotVector::uniform(degree, lo, hi, intervals)?
             };
@@ -288,6 +294,15 @@ mod tests {
         }
         assert!(s.eval(&[1.0, 2.0]).is_err());
         assert!(s.eval(&[f64::NAN]).is_err());
+    }
+
+    #[test]
+    fn a_coordinate_shared_by_all_examples_is_ignored() {
+        let g: Vec<Vec<f64>> = [1.0, 2.0, 3.0, 4.0].iter().map(|&x| vec![x, 0.1]).collect();
+        let v: Vec<f64> = g.iter().map(|q| 0.5 * q[0]).collect();
+        let s = GoalSpline::fit_to_density(&g, &v).unwrap();
+        assert!((s.eval(&[2.5, 0.1]).unwrap() - 1.25).abs() < 1e-6);
+        assert!((s.eval(&[2.5, 0.3]).unwrap() - 1.25).abs() < 1e-6);
     }
 
     #[test]

@@ -261,7 +261,7 @@ fn common_knots_reduce_the_error_and_respect_the_gap() {
         assert!(w[1] - w[0] >= params.min_gap - 1e-12, "{k:?}");
     }
     for x in r.knots.interior() {
-        assert!(*x >= params.end_gap && *x <= 1.0 - params.end_gap, "{k:?}");
+        assert!(*x >= params.min_gap && *x <= 1.0 - params.min_gap, "{k:?}");
     }
     // A tolerance above the initial error stops at once.
     let loose = KnotParams {
