@@ -46,6 +46,7 @@ fn benches(c: &mut Criterion) {
             times: t.times.clone(),
             positions: t.joints.clone(),
             velocities: Some(t.joint_velocity.clone()),
+            accelerations: None,
             events: vec![t.release_time],
         })
         .collect();

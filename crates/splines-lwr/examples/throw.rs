@@ -45,6 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             times: t.times.clone(),
             positions: t.joints.clone(),
             velocities: Some(t.joint_velocity.clone()),
+            accelerations: None,
             events: vec![t.release_time],
         })
         .collect();

@@ -191,6 +191,7 @@ fn library_example(ex: &ExampleThrow, space: Space) -> Example {
         times: ex.times.clone(),
         positions,
         velocities: Some(velocities),
+        accelerations: None,
         events: vec![ex.release_time],
     }
 }

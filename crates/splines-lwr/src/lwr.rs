@@ -6,7 +6,9 @@
 //! coefficients `b` then minimise (eq. 6)
 //!
 //! ```text
-//! C(q) = Σᵢ wᵢ Σⱼ ‖Σₖ bₖ Bₖ(sᵢⱼ) - pᵢⱼ‖²   (+ velocity rows ‖Σₖ bₖ Bₖ'(sᵢⱼ)/Tᵢ - vᵢⱼ‖², footnote 3)
+//! C(q) = Σᵢ wᵢ Σⱼ ‖Σₖ bₖ Bₖ(sᵢⱼ) - pᵢⱼ‖²
+//!        (+ velocity rows ‖Σₖ bₖ Bₖ'(sᵢⱼ)/Tᵢ - vᵢⱼ‖² and acceleration rows
+//!           ‖Σₖ bₖ Bₖ''(sᵢⱼ)/Tᵢ² - aᵢⱼ‖², footnote 3)
 //! ```
 //!
 //! Only the weights depend on `q`, so each example's normal-equation block
@@ -43,6 +45,10 @@ pub struct Example {
     /// Velocities (units per second), same layout, used when the library is trained
     /// with velocity rows.
     pub velocities: Option<Vec<f64>>,
+    /// Accelerations (units per second²), same layout, used when the library is
+    /// trained with acceleration rows.
+    #[serde(default)]
+    pub accelerations: Option<Vec<f64>>,
     /// Times (s) of task events (e.g. the ball release), each fitted as a function of
     /// the goal like the duration; every example must list the same number.
     pub events: Vec<f64>,
@@ -63,6 +69,9 @@ pub struct LwrParams {
     /// Weight of the velocity rows (`None`: positions only, as Tab. II; `Some(1.0)`:
     /// positions and velocities, as Tab. I).
     pub velocity_weight: Option<f64>,
+    /// Weight of the acceleration rows (`None`: not used).
+    #[serde(default)]
+    pub acceleration_weight: Option<f64>,
     /// Ridge on the slope coefficients of the locally linear fit, relative to the
     /// diagonal of the weighted normal matrix.
     pub slope_ridge: f64,
@@ -73,6 +82,7 @@ impl Default for LwrParams {
         LwrParams {
             width_factor: 2.0,
             velocity_weight: None,
+            acceleration_weight: None,
             slope_ridge: 1e-6,
         }
     }
@@ -179,13 +189,18 @@ impl Library {
                 reason: "must be finite and non-negative",
             });
         }
-        if let Some(w) = params.velocity_weight {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(Error::InvalidParameter {
-                    name: "velocity_weight",
-                    value: w,
-                    reason: "must be finite and positive",
-                });
+        for (name, w) in [
+            ("velocity_weight", params.velocity_weight),
+            ("acceleration_weight", params.acceleration_weight),
+        ] {
+            if let Some(w) = w {
+                if !(w.is_finite() && w > 0.0) {
+                    return Err(Error::InvalidParameter {
+                        name,
+                        value: w,
+                        reason: "must be finite and positive",
+                    });
+                }
             }
         }
         let goal_dim = examples[0].goal.len();
@@ -264,32 +279,42 @@ impl Library {
             let mut own_b = r.clone();
             a.cholesky()?.solve_rows_in_place(&mut own_b, dim)?;
             own.push(own_b);
-            // ...and velocity rows (footnote 3: d/dt = (1/Tᵢ) d/ds) for the regression,
-            // weighted by `velocity_weight`.
-            if let Some(w) = params.velocity_weight {
-                let v = ex.velocities.as_ref().ok_or(Error::Empty {
-                    what: "example velocities (the library is trained with velocity rows)",
-                })?;
+            // ...and derivative rows (footnote 3: dʳ/dtʳ = Tᵢ⁻ʳ dʳ/dsʳ) for the
+            // regression, weighted by `velocity_weight` / `acceleration_weight`.
+            let derivative_rows = [
+                (
+                    1,
+                    params.velocity_weight,
+                    ex.velocities.as_ref(),
+                    "example velocities",
+                ),
+                (
+                    2,
+                    params.acceleration_weight,
+                    ex.accelerations.as_ref(),
+                    "example accelerations",
+                ),
+            ];
+            for (order, weight, data, what) in derivative_rows {
+                let Some(w) = weight else { continue };
+                let v = data.ok_or(Error::Empty { what })?;
                 if v.len() != n * dim {
                     return Err(Error::DimensionMismatch {
-                        what: "example velocities (samples x dim)",
+                        what,
                         expected: n * dim,
                         got: v.len(),
                     });
                 }
                 if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(Error::NonFinite {
-                        what: "example velocities",
-                        value: *x,
-                    });
+                    return Err(Error::NonFinite { what, value: *x });
                 }
-                let velocities = RowBlock {
+                let rows = RowBlock {
                     params: &s,
                     targets: v,
-                    order: 1,
-                    scale: 1.0 / t_end,
+                    order,
+                    scale: t_end.powi(-(order as i32)),
                 };
-                accumulate_rows(&knots, velocities, dim, w, &mut a, &mut r)?;
+                accumulate_rows(&knots, rows, dim, w, &mut a, &mut r)?;
             }
             blocks.push(a);
             rhs.push(r);

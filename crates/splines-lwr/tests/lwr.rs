@@ -18,6 +18,7 @@ fn family(goal: [f64; 2], rate: f64) -> Example {
         .collect();
     let mut positions = Vec::new();
     let mut velocities = Vec::new();
+    let mut accelerations = Vec::new();
     for &t in &times {
         let s = t / duration;
         let pi = std::f64::consts::PI;
@@ -30,12 +31,17 @@ fn family(goal: [f64; 2], rate: f64) -> Example {
             (pi * (pi * s).cos() * goal[0] + 2.0 * s) / duration,
             (-pi * (pi * s).sin() * goal[1] + goal[0]) / duration,
         ]);
+        accelerations.extend([
+            (-pi * pi * (pi * s).sin() * goal[0] + 2.0) / (duration * duration),
+            (-pi * pi * (pi * s).cos() * goal[1]) / (duration * duration),
+        ]);
     }
     Example {
         goal: goal.to_vec(),
         times,
         positions,
         velocities: Some(velocities),
+        accelerations: Some(accelerations),
         events: vec![0.4 * duration],
     }
 }
@@ -194,6 +200,29 @@ fn velocity_rows_are_used_and_consistent() {
     let goal = [1.73, 0.81];
     let e = max_position_error(&with_v, Method::LocallyLinear, goal);
     assert!(e < 2e-3, "{e}");
+    let with_a = Library::train(
+        &ex,
+        knots(),
+        LwrParams {
+            velocity_weight: Some(1.0),
+            acceleration_weight: Some(0.01),
+            ..LwrParams::default()
+        },
+    )
+    .unwrap();
+    let e = max_position_error(&with_a, Method::LocallyLinear, goal);
+    assert!(e < 2e-3, "{e}");
+    let mut no_a = ex.clone();
+    no_a[2].accelerations = None;
+    assert!(Library::train(
+        &no_a,
+        knots(),
+        LwrParams {
+            acceleration_weight: Some(1.0),
+            ..LwrParams::default()
+        }
+    )
+    .is_err());
     let mut no_v = ex.clone();
     no_v[0].velocities = None;
     assert!(Library::train(
