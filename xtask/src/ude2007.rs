@@ -113,6 +113,17 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         },
     );
     metrics.insert(
+        "query_loclin_us_45ex".into(),
+        Metric {
+            value: out.query_loclin_us_45ex,
+            paper: None,
+            unit: "µs".into(),
+            better: Better::Lower,
+            tol: 0.0,
+            check: false,
+        },
+    );
+    metrics.insert(
         "eval_s".into(),
         Metric {
             value: out.eval_s,
@@ -172,22 +183,32 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             ],
         },
         Table {
-            caption: "Common knots per space and grid (tolerance from the error budget)".into(),
+            caption:
+                "Common knots per space and grid (tolerance from the 1 mm self-reproduction budget)"
+                    .into(),
             header: vec![
                 "space".into(),
                 "grid (m)".into(),
                 "tolerance".into(),
+                "reached".into(),
+                "max error".into(),
                 "interior knots".into(),
+                "worst self-miss (mm)".into(),
+                "within budget".into(),
             ],
             rows: out
                 .knots
                 .iter()
-                .map(|(s, g, tol, n)| {
+                .map(|k| {
                     vec![
-                        s.id().into(),
-                        format!("{g}"),
-                        format!("{tol:e}"),
-                        n.to_string(),
+                        k.space.id().into(),
+                        format!("{}", k.grid),
+                        format!("{:e}", k.tolerance),
+                        k.reached_tolerance.to_string(),
+                        format!("{:.2e}", k.max_error),
+                        k.interior_knots.to_string(),
+                        format!("{:.2}", 1e3 * k.self_miss_m),
+                        k.within_budget.to_string(),
                     ]
                 })
                 .collect(),

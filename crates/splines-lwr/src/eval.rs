@@ -142,10 +142,13 @@ pub struct EvalOutput {
     pub eq5_cart_g50: Condition,
     /// The 1-D line experiment (joint space, 5 examples, tests 1.40 … 2.10 m).
     pub robot_line: Cell,
-    /// Mean time of one eq. 6 query with 45 examples in joint space (µs).
+    /// Mean time of one eq. 6 query (weights, solve, timing functions; no FK) with 45
+    /// examples in joint space, sequential on one thread (µs).
     pub query_us_45ex: f64,
-    /// Knots per (space, grid): (tolerance, interior knots).
-    pub knots: Vec<(Space, f64, f64, usize)>,
+    /// The same for the locally linear query (µs).
+    pub query_loclin_us_45ex: f64,
+    /// How the knots of each (space, grid) were chosen.
+    pub knots: Vec<KnotRecord>,
     /// Fig. 3: errors (m) over the test grid, joint space, 0.5 m grid, Tab. I, eq. 6,
     /// row-major over `fig3_ys` × `fig3_xs`.
     pub fig3: Vec<f64>,
@@ -227,13 +230,38 @@ fn release_state(
     }
 }
 
-/// Knots for one space and grid, with the tolerance from the error budget.
+/// How the common knots of one space and grid were chosen.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KnotRecord {
+    /// Training space.
+    pub space: Space,
+    /// Training grid spacing (m).
+    pub grid: f64,
+    /// The ladder tolerance used (rad or m).
+    pub tolerance: f64,
+    /// Whether the knot extraction reached it (otherwise `max_interior` stopped it).
+    pub reached_tolerance: bool,
+    /// The largest representation error at the end of the extraction (rad or m).
+    pub max_error: f64,
+    /// Interior knots.
+    pub interior_knots: usize,
+    /// Largest miss of a training example thrown from its own spline on these knots (m).
+    pub self_miss_m: f64,
+    /// Whether that miss is within [`REPRESENTATION_BUDGET_M`] (otherwise the finest
+    /// ladder step was used).
+    pub within_budget: bool,
+}
+
+/// Knots for one space and grid, with the tolerance from the error budget: the first
+/// (coarsest) ladder step whose self-reproduction miss is within the budget, or the
+/// finest step when none is (reported as such).
 fn knots_with_budget(
     thrower: &Thrower,
     setup: &ThrowSetup,
     examples: &[ExampleThrow],
     space: Space,
-) -> Result<(KnotVector, f64)> {
+    grid: f64,
+) -> Result<(KnotVector, KnotRecord)> {
     let data: Vec<NormalizedExample> = examples.iter().map(|e| normalized(e, space)).collect();
     let mut last = None;
     for &tolerance in &TOLERANCE_LADDER {
@@ -262,8 +290,19 @@ fn knots_with_budget(
             .collect::<Result<Vec<f64>>>()?
             .into_iter()
             .fold(0.0, f64::max);
-        last = Some((result.knots, tolerance));
-        if worst <= REPRESENTATION_BUDGET_M {
+        let record = KnotRecord {
+            space,
+            grid,
+            tolerance,
+            reached_tolerance: result.reached_tolerance,
+            max_error: result.max_error.last().copied().unwrap_or(f64::NAN),
+            interior_knots: result.knots.interior().len(),
+            self_miss_m: worst,
+            within_budget: worst <= REPRESENTATION_BUDGET_M,
+        };
+        let done = record.within_budget;
+        last = Some((result.knots, record));
+        if done {
             break;
         }
     }
@@ -282,9 +321,9 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
     // Every coarser grid's goals are points of the finest grid: design those once.
     let all_goals = goal_grid(&setup, finest);
     let designed: Vec<ExampleThrow> = thrower.design_many(&all_goals)?;
-    let pick = |spacing: f64| -> Vec<ExampleThrow> {
+    let pick = |spacing: f64| -> Result<Vec<ExampleThrow>> {
         let goals = goal_grid(&setup, spacing);
-        designed
+        let picked: Vec<ExampleThrow> = designed
             .iter()
             .filter(|e| {
                 goals
@@ -292,7 +331,15 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
                     .any(|g| (g[0] - e.goal[0]).abs() < 1e-9 && (g[1] - e.goal[1]).abs() < 1e-9)
             })
             .cloned()
-            .collect()
+            .collect();
+        if picked.len() != goals.len() {
+            return Err(Error::DimensionMismatch {
+                what: "training grid (must be a subset of the finest grid)",
+                expected: goals.len(),
+                got: picked.len(),
+            });
+        }
+        Ok(picked)
     };
     let tests = goal_grid(&setup, config.test_spacing);
 
@@ -301,12 +348,12 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
     let mut eq5 = None;
     let mut fig3 = Vec::new();
     let mut fig6 = Vec::new();
-    let mut query_us = f64::NAN;
+    let mut query_us = (f64::NAN, f64::NAN);
     for space in [Space::Joint, Space::Cartesian] {
         for &grid in &config.grids {
-            let examples = pick(grid);
-            let (knots, tolerance) = knots_with_budget(&thrower, &setup, &examples, space)?;
-            knots_record.push((space, grid, tolerance, knots.interior().len()));
+            let examples = pick(grid)?;
+            let (knots, record) = knots_with_budget(&thrower, &setup, &examples, space, grid)?;
+            knots_record.push(record);
             let lib_examples: Vec<Example> =
                 examples.iter().map(|e| library_example(e, space)).collect();
             for table in [1u8, 2] {
@@ -319,16 +366,14 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
                 if space == Space::Cartesian && table == 2 && (grid - 0.5).abs() < 1e-9 {
                     methods.push(Method::Blend);
                 }
+                if space == Space::Joint && table == 2 && (grid - 0.5).abs() < 1e-9 {
+                    query_us = (
+                        time_queries(&library, Method::LocallyConstant, &tests)?,
+                        time_queries(&library, Method::LocallyLinear, &tests)?,
+                    );
+                }
                 for method in methods {
-                    let t0 = Instant::now();
                     let errors = evaluate(&thrower, &setup, &library, space, method, &tests)?;
-                    if space == Space::Joint
-                        && method == Method::LocallyConstant
-                        && table == 2
-                        && (grid - 0.5).abs() < 1e-9
-                    {
-                        query_us = 1e6 * t0.elapsed().as_secs_f64() / tests.len() as f64;
-                    }
                     if space == Space::Joint
                         && table == 1
                         && method == Method::LocallyConstant
@@ -361,7 +406,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
         }
     }
     let robot_line = robot_line(&thrower, &setup)?;
-    let fig2 = pick(0.5)
+    let fig2 = pick(0.5)?
         .iter()
         .filter(|e| (e.goal[1] - 1.1).abs() < 1e-9)
         .map(|e| {
@@ -375,7 +420,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
             (e.goal[0], profile)
         })
         .collect();
-    let fig4 = timing_figure(&pick(0.5), Space::Joint)?;
+    let fig4 = timing_figure(&pick(0.5)?, Space::Joint)?;
     let (xs, ys) = grid_axes(&tests);
     Ok(EvalOutput {
         conditions,
@@ -383,7 +428,8 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
             what: "eq. 5 baseline condition (needs the 0.5 m grid)",
         })?,
         robot_line,
-        query_us_45ex: query_us,
+        query_us_45ex: query_us.0,
+        query_loclin_us_45ex: query_us.1,
         knots: knots_record,
         fig3,
         fig3_xs: xs,
@@ -405,6 +451,18 @@ fn grid_axes(goals: &[[f64; 2]]) -> (Vec<f64>, Vec<f64>) {
         v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
     }
     (xs, ys)
+}
+
+/// Mean wall time (µs) of sequential queries on this thread over (up to 2000 of) the
+/// test goals.
+fn time_queries(library: &Library, method: Method, tests: &[[f64; 2]]) -> Result<f64> {
+    let mut ws = library.workspace();
+    let goals = &tests[..tests.len().min(2000)];
+    let t0 = Instant::now();
+    for g in goals {
+        std::hint::black_box(library.query(g, method, &mut ws)?);
+    }
+    Ok(1e6 * t0.elapsed().as_secs_f64() / goals.len().max(1) as f64)
 }
 
 /// Miss distance (m) of each test goal's synthesized throw.
@@ -494,7 +552,7 @@ pub fn robot_line(thrower: &Thrower, setup: &ThrowSetup) -> Result<Cell> {
         .map(|&x| [x, y])
         .collect();
     let examples = thrower.design_many(&goals)?;
-    let (knots, _) = knots_with_budget(thrower, setup, &examples, Space::Joint)?;
+    let (knots, _) = knots_with_budget(thrower, setup, &examples, Space::Joint, 0.0)?;
     let lib_examples: Vec<Example> = examples
         .iter()
         .map(|e| {

@@ -67,7 +67,9 @@ pub struct LwrParams {
     /// `aᵢ = width_factor · minⱼ ‖qᵢ - qⱼ‖` (eq. 8 uses 2).
     pub width_factor: f64,
     /// Weight of the velocity rows (`None`: positions only, as Tab. II; `Some(1.0)`:
-    /// positions and velocities, as Tab. I).
+    /// positions and velocities, as Tab. I). The rows compare velocities in units per
+    /// second with positions in units, so `1.0` weighs a 1 rad/s velocity residual like
+    /// a 1 rad position residual (the paper's unweighted criterion).
     pub velocity_weight: Option<f64>,
     /// Weight of the acceleration rows (`None`: not used).
     #[serde(default)]
@@ -131,8 +133,9 @@ pub struct Workspace {
     z: Vec<f64>,
 }
 
-/// A trained library of example movements.
+/// A trained library of example movements. Deserialisation re-validates every size.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "LibraryData")]
 pub struct Library {
     knots: KnotVector,
     dim: usize,
@@ -146,6 +149,105 @@ pub struct Library {
     timing: GoalSpline,
     events: Vec<GoalSpline>,
     params: LwrParams,
+}
+
+/// The serialised form of a [`Library`], checked by `TryFrom` on load.
+#[derive(Deserialize)]
+struct LibraryData {
+    knots: KnotVector,
+    dim: usize,
+    goal_dim: usize,
+    goals: Vec<Vec<f64>>,
+    widths: Vec<f64>,
+    durations: Vec<f64>,
+    blocks: Vec<BandedSpd>,
+    rhs: Vec<Vec<f64>>,
+    own: Vec<Vec<f64>>,
+    timing: GoalSpline,
+    events: Vec<GoalSpline>,
+    params: LwrParams,
+}
+
+impl TryFrom<LibraryData> for Library {
+    type Error = Error;
+    fn try_from(d: LibraryData) -> Result<Self> {
+        let n = d.goals.len();
+        let nb = d.knots.num_basis();
+        let bad = |what: &'static str, expected: usize, got: usize| Error::DimensionMismatch {
+            what,
+            expected,
+            got,
+        };
+        if n < 2 || d.dim == 0 || d.goal_dim == 0 {
+            return Err(Error::Empty {
+                what: "library (needs two examples and non-zero dimensions)",
+            });
+        }
+        for (what, len) in [
+            ("library widths", d.widths.len()),
+            ("library durations", d.durations.len()),
+            ("library blocks", d.blocks.len()),
+            ("library right-hand sides", d.rhs.len()),
+            ("library own coefficients", d.own.len()),
+        ] {
+            if len != n {
+                return Err(bad(what, n, len));
+            }
+        }
+        if let Some(g) = d.goals.iter().find(|g| g.len() != d.goal_dim) {
+            return Err(bad("library goal dimension", d.goal_dim, g.len()));
+        }
+        if let Some(b) = d
+            .blocks
+            .iter()
+            .find(|b| b.n() != nb || b.bandwidth() != d.knots.degree())
+        {
+            return Err(bad("library block size", nb, b.n()));
+        }
+        if let Some(r) = d.rhs.iter().chain(&d.own).find(|r| r.len() != nb * d.dim) {
+            return Err(bad("library coefficient block", nb * d.dim, r.len()));
+        }
+        if let Some(w) = d
+            .widths
+            .iter()
+            .chain(&d.durations)
+            .find(|w| !(w.is_finite() && **w > 0.0))
+        {
+            return Err(Error::InvalidParameter {
+                name: "width or duration",
+                value: *w,
+                reason: "kernel widths and durations must be finite and positive",
+            });
+        }
+        if let Some(x) = d.goals.iter().flatten().find(|x| !x.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "library goal",
+                value: *x,
+            });
+        }
+        if d.timing.goal_dim() != d.goal_dim || d.events.iter().any(|e| e.goal_dim() != d.goal_dim)
+        {
+            return Err(bad(
+                "library timing function goal dimension",
+                d.goal_dim,
+                d.timing.goal_dim(),
+            ));
+        }
+        Ok(Library {
+            knots: d.knots,
+            dim: d.dim,
+            goal_dim: d.goal_dim,
+            goals: d.goals,
+            widths: d.widths,
+            durations: d.durations,
+            blocks: d.blocks,
+            rhs: d.rhs,
+            own: d.own,
+            timing: d.timing,
+            events: d.events,
+            params: d.params,
+        })
+    }
 }
 
 /// Tricube kernel, eq. 9.
@@ -261,6 +363,20 @@ impl Library {
                     reason: "sample times must start at 0 and end at a positive duration",
                 });
             }
+            if let Some(w) = ex.times.windows(2).find(|w| !(w[1] > w[0])) {
+                return Err(Error::InvalidParameter {
+                    name: "times",
+                    value: w[1],
+                    reason: "sample times must increase strictly",
+                });
+            }
+            if let Some(e) = ex.events.iter().find(|e| !(**e >= 0.0 && **e <= t_end)) {
+                return Err(Error::InvalidParameter {
+                    name: "events",
+                    value: *e,
+                    reason: "event times must lie within the movement [0, T]",
+                });
+            }
             let s: Vec<f64> = ex
                 .times
                 .iter()
@@ -268,7 +384,8 @@ impl Library {
                 .collect();
             let mut a = BandedSpd::new(nb, bw);
             let mut r = vec![0.0; nb * dim];
-            // Position rows only for the example's own spline (the eq. 5 baseline)...
+            // Position rows, then derivative rows (footnote 3: dʳ/dtʳ = Tᵢ⁻ʳ dʳ/dsʳ),
+            // weighted by `velocity_weight` / `acceleration_weight`.
             let positions = RowBlock {
                 params: &s,
                 targets: &ex.positions,
@@ -276,11 +393,6 @@ impl Library {
                 scale: 1.0,
             };
             accumulate_rows(&knots, positions, dim, 1.0, &mut a, &mut r)?;
-            let mut own_b = r.clone();
-            a.cholesky()?.solve_rows_in_place(&mut own_b, dim)?;
-            own.push(own_b);
-            // ...and derivative rows (footnote 3: dʳ/dtʳ = Tᵢ⁻ʳ dʳ/dsʳ) for the
-            // regression, weighted by `velocity_weight` / `acceleration_weight`.
             let derivative_rows = [
                 (
                     1,
@@ -316,6 +428,10 @@ impl Library {
                 };
                 accumulate_rows(&knots, rows, dim, w, &mut a, &mut r)?;
             }
+            // The example's own spline, from the same data (the eq. 5 baseline).
+            let mut own_b = r.clone();
+            a.cholesky()?.solve_rows_in_place(&mut own_b, dim)?;
+            own.push(own_b);
             blocks.push(a);
             rhs.push(r);
         }
@@ -465,6 +581,21 @@ impl Library {
 
     /// Synthesizes the movement for goal `q`.
     pub fn query(&self, q: &[f64], method: Method, ws: &mut Workspace) -> Result<Synthesis> {
+        let nb = self.knots.num_basis();
+        let m1 = self.goal_dim + 1;
+        if ws.ata.n() != nb
+            || ws.ata.bandwidth() != self.knots.degree()
+            || ws.rhs.len() != nb * self.dim
+            || ws.ll_ata.n() != nb * m1
+            || ws.ll_rhs.len() != nb * m1 * self.dim
+            || ws.z.len() != m1
+        {
+            return Err(Error::DimensionMismatch {
+                what: "query workspace (made by another library)",
+                expected: nb * self.dim,
+                got: ws.rhs.len(),
+            });
+        }
         let mut weights = std::mem::take(&mut ws.weights);
         weights.resize(self.len(), 0.0);
         let total = self.weights_into(q, &mut weights);

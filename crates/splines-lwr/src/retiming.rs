@@ -18,6 +18,11 @@ use serde::{Deserialize, Serialize};
 /// Upper bound on basis functions per goal coordinate.
 pub const MAX_BASIS_PER_DIM: usize = 24;
 
+/// Upper bound on the total number of tensor-product basis functions (the fit solves a
+/// dense system of this size): per-coordinate counts are reduced, largest first, until
+/// the product fits.
+pub const MAX_BASIS_TOTAL: usize = 1024;
+
 /// A tensor-product B-spline function of the goal, `f(q) = Σ a_k B_k(q)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GoalSpline {
@@ -140,14 +145,15 @@ impl GoalSpline {
     /// Fits `f` with a basis that follows the data density: per coordinate, cubic
     /// (or lower degree when there are fewer than 4 distinct values) B-splines on uniform
     /// knots over the goals' range, with as many basis functions as there are distinct
-    /// goal values along that coordinate (capped at [`MAX_BASIS_PER_DIM`]), and a light
-    /// smoothness penalty (`1e-6`).
+    /// goal values along that coordinate (capped at [`MAX_BASIS_PER_DIM`], and the
+    /// product at [`MAX_BASIS_TOTAL`]), and a light smoothness penalty (`1e-6`).
     pub fn fit_to_density(goals: &[Vec<f64>], values: &[f64]) -> Result<Self> {
         let m = goals
             .first()
             .map(Vec::len)
             .ok_or(Error::Empty { what: "goals" })?;
-        let mut knots = Vec::with_capacity(m);
+        let mut ranges = Vec::with_capacity(m);
+        let mut counts = Vec::with_capacity(m);
         for d in 0..m {
             let mut xs: Vec<f64> = goals.iter().filter_map(|g| g.get(d).copied()).collect();
             if let Some(x) = xs.iter().find(|x| !x.is_finite()) {
@@ -160,7 +166,19 @@ impl GoalSpline {
             let (lo, hi) = (xs[0], xs[xs.len() - 1]);
             let tol = 1e-9 * (hi - lo).abs().max(1.0);
             xs.dedup_by(|a, b| (*a - *b).abs() <= tol);
-            let distinct = xs.len().min(MAX_BASIS_PER_DIM);
+            ranges.push((lo, hi));
+            counts.push(xs.len().min(MAX_BASIS_PER_DIM));
+        }
+        while counts.iter().product::<usize>() > MAX_BASIS_TOTAL {
+            let (i, _) = counts
+                .iter()
+                .enumerate()
+                .max_by_key(|(_, c)| **c)
+                .expect("m >= 1 coordinates");
+            counts[i] -= 1;
+        }
+        let mut knots = Vec::with_capacity(m);
+        for (&(lo, hi), &distinct) in ranges.iter().zip(&counts) {
             let kv = if distinct < 2 || hi <= lo {
                 // All examples share this coordinate: a linear basis over a unit range
                 // around it, which the smoothness penalty keeps flat.
@@ -207,13 +225,15 @@ impl GoalSpline {
             let x = q[d].clamp(lo, hi);
             let span = basis_funs(kv, x, 0, &mut buf[..p + 1])?;
             let nb = kv.num_basis();
-            let (old_idx, old_val) = (idx.clone(), val.clone());
-            idx.clear();
-            val.clear();
-            for (oi, ov) in old_idx.iter().zip(&old_val) {
+            // Expand in place, back to front: entry e becomes entries e·(p+1) + r.
+            let old = idx.len();
+            idx.resize(old * (p + 1), 0);
+            val.resize(old * (p + 1), 0.0);
+            for e in (0..old).rev() {
+                let (oi, ov) = (idx[e], val[e]);
                 for (r, b) in buf[..=p].iter().enumerate() {
-                    idx.push(oi * nb + (span - p + r));
-                    val.push(ov * b);
+                    idx[e * (p + 1) + r] = oi * nb + (span - p + r);
+                    val[e * (p + 1) + r] = ov * b;
                 }
             }
         }
@@ -303,6 +323,24 @@ mod tests {
         let s = GoalSpline::fit_to_density(&g, &v).unwrap();
         assert!((s.eval(&[2.5, 0.1]).unwrap() - 1.25).abs() < 1e-6);
         assert!((s.eval(&[2.5, 0.3]).unwrap() - 1.25).abs() < 1e-6);
+    }
+
+    #[test]
+    fn many_goal_dimensions_stay_within_the_basis_budget() {
+        // 3-D goals on a 12 × 12 × 12 grid: the per-coordinate counts are reduced.
+        let mut g = Vec::new();
+        for i in 0..12 {
+            for j in 0..12 {
+                for k in 0..12 {
+                    g.push(vec![i as f64, j as f64, k as f64]);
+                }
+            }
+        }
+        let v: Vec<f64> = g.iter().map(|q| q[0] + 2.0 * q[1] - q[2]).collect();
+        let s = GoalSpline::fit_to_density(&g, &v).unwrap();
+        let total: usize = s.knots().iter().map(KnotVector::num_basis).product();
+        assert!(total <= MAX_BASIS_TOTAL, "{total}");
+        assert!((s.eval(&[3.5, 4.5, 5.5]).unwrap() - (3.5 + 9.0 - 5.5)).abs() < 1e-4);
     }
 
     #[test]

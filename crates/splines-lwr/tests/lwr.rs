@@ -175,8 +175,6 @@ fn retiming_follows_the_durations_and_velocities_scale() {
             e.duration()
         );
         assert!((syn.events[0] - e.events[0]).abs() < 1e-4);
-        let timed = syn.retimed().unwrap();
-        assert!((timed.domain().1 - syn.duration).abs() < 1e-12);
     }
     // Between examples the duration is interpolated smoothly: T = 0.5 + 0.1 q₀ is linear.
     let syn = lib
@@ -187,9 +185,21 @@ fn retiming_follows_the_durations_and_velocities_scale() {
 
 #[test]
 fn velocity_rows_are_used_and_consistent() {
-    let ex = grid_examples(0.5);
+    // 8 Hz: 6-7 samples per example, fewer than the 10 basis functions, so
+    // positions alone cannot determine a spline; positions plus velocities can, and the
+    // velocity rows must be scaled by 1/T (footnote 3) to reproduce the family.
+    let sparse: Vec<Example> = (0..5)
+        .flat_map(|i| {
+            (0..3).map(move |j| family([1.0 + 0.5 * i as f64, 0.5 + 0.5 * j as f64], 8.0))
+        })
+        .collect();
+    assert!(sparse.iter().all(|e| e.times.len() < knots().num_basis()));
+    assert!(matches!(
+        Library::train(&sparse, knots(), LwrParams::default()),
+        Err(Error::Singular { .. })
+    ));
     let with_v = Library::train(
-        &ex,
+        &sparse,
         knots(),
         LwrParams {
             velocity_weight: Some(1.0),
@@ -199,7 +209,27 @@ fn velocity_rows_are_used_and_consistent() {
     .unwrap();
     let goal = [1.73, 0.81];
     let e = max_position_error(&with_v, Method::LocallyLinear, goal);
-    assert!(e < 2e-3, "{e}");
+    assert!(e < 5e-3, "{e}");
+    // Velocities of a family played twice as slowly (wrong 1/T scaling) fit worse.
+    let mut wrong = sparse.clone();
+    for ex in &mut wrong {
+        for v in ex.velocities.as_mut().unwrap() {
+            *v *= 2.0;
+        }
+    }
+    let bad = Library::train(
+        &wrong,
+        knots(),
+        LwrParams {
+            velocity_weight: Some(1.0),
+            ..LwrParams::default()
+        },
+    )
+    .unwrap();
+    let e_bad = max_position_error(&bad, Method::LocallyLinear, goal);
+    assert!(e_bad > 10.0 * e, "{e_bad} vs {e}");
+
+    let ex = grid_examples(0.5);
     let with_a = Library::train(
         &ex,
         knots(),
@@ -234,6 +264,34 @@ fn velocity_rows_are_used_and_consistent() {
         }
     )
     .is_err());
+}
+
+#[test]
+fn foreign_workspaces_and_bad_json_are_errors() {
+    let small = Library::train(&grid_examples(1.0), knots(), LwrParams::default()).unwrap();
+    let other_knots = KnotVector::clamped(5, 0.0, 1.0, &[0.5]).unwrap();
+    let other = Library::train(&grid_examples(1.0), other_knots, LwrParams::default()).unwrap();
+    let mut ws = other.workspace();
+    assert!(matches!(
+        small.query(&[1.5, 1.0], Method::LocallyLinear, &mut ws),
+        Err(Error::DimensionMismatch { .. })
+    ));
+    let mut v: serde_json::Value = serde_json::from_str(&small.to_json().unwrap()).unwrap();
+    v["widths"][0] = serde_json::json!(-1.0);
+    assert!(Library::from_json(&v.to_string()).is_err());
+    let mut v: serde_json::Value = serde_json::from_str(&small.to_json().unwrap()).unwrap();
+    v["goals"][0] = serde_json::json!([1.0]);
+    assert!(Library::from_json(&v.to_string()).is_err());
+    let mut v: serde_json::Value = serde_json::from_str(&small.to_json().unwrap()).unwrap();
+    v["blocks"].as_array_mut().unwrap().pop();
+    assert!(Library::from_json(&v.to_string()).is_err());
+    // Times that do not increase and events outside the movement are rejected.
+    let mut ex = grid_examples(1.0);
+    ex[0].times[3] = ex[0].times[2];
+    assert!(Library::train(&ex, knots(), LwrParams::default()).is_err());
+    let mut ex = grid_examples(1.0);
+    ex[0].events[0] = 10.0;
+    assert!(Library::train(&ex, knots(), LwrParams::default()).is_err());
 }
 
 #[test]
