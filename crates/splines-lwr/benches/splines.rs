@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use splines_lwr::bspline::fit;
-use splines_lwr::eval::ARM_URDF;
+use splines_lwr::eval::{library_example, normalized, Space, ARM_URDF};
 use splines_lwr::knots::{common_knots, KnotParams, NormalizedExample};
 use splines_lwr::lwr::{Example, Library, LwrParams, Method};
 use splines_lwr::sim::{goal_grid, ThrowSetup, Thrower};
@@ -15,13 +15,8 @@ fn benches(c: &mut Criterion) {
     let thrower = Thrower::new(model, setup.clone()).expect("valid setup");
     let goals = goal_grid(&setup, 0.5);
     let throws = thrower.design_many(&goals).expect("designable throws");
-    let normalized: Vec<NormalizedExample> = throws
-        .iter()
-        .map(|t| NormalizedExample {
-            s: t.times.iter().map(|x| x / t.duration).collect(),
-            points: t.joints.clone(),
-        })
-        .collect();
+    let normalized: Vec<NormalizedExample> =
+        throws.iter().map(|t| normalized(t, Space::Joint)).collect();
     let knots = common_knots(&normalized, 7, &KnotParams::default())
         .expect("knots")
         .knots;
@@ -41,14 +36,7 @@ fn benches(c: &mut Criterion) {
     });
     let examples: Vec<Example> = throws
         .iter()
-        .map(|t| Example {
-            goal: t.goal.to_vec(),
-            times: t.times.clone(),
-            positions: t.joints.clone(),
-            velocities: Some(t.joint_velocity.clone()),
-            accelerations: None,
-            events: vec![t.release_time],
-        })
+        .map(|t| library_example(t, Space::Joint))
         .collect();
     let library = Library::train(&examples, knots, LwrParams::default()).expect("library");
     let mut ws = library.workspace();

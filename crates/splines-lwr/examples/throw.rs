@@ -3,7 +3,7 @@
 //!
 //! `cargo run -p splines-lwr --example throw`
 
-use splines_lwr::eval::ARM_URDF;
+use splines_lwr::eval::{library_example, normalized, Space, ARM_URDF};
 use splines_lwr::knots::{common_knots, KnotParams, NormalizedExample};
 use splines_lwr::lwr::{Example, Library, LwrParams, Method};
 use splines_lwr::sim::{goal_grid, throw_error, ThrowSetup, Thrower};
@@ -24,13 +24,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     // Common knots on the joint trajectories (Sec. III-A).
-    let normalized: Vec<NormalizedExample> = throws
-        .iter()
-        .map(|t| NormalizedExample {
-            s: t.times.iter().map(|x| x / t.duration).collect(),
-            points: t.joints.clone(),
-        })
-        .collect();
+    let normalized: Vec<NormalizedExample> =
+        throws.iter().map(|t| normalized(t, Space::Joint)).collect();
     let params = KnotParams {
         tolerance: 1e-5,
         ..KnotParams::default()
@@ -40,14 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let examples: Vec<Example> = throws
         .iter()
-        .map(|t| Example {
-            goal: t.goal.to_vec(),
-            times: t.times.clone(),
-            positions: t.joints.clone(),
-            velocities: Some(t.joint_velocity.clone()),
-            accelerations: None,
-            events: vec![t.release_time],
-        })
+        .map(|t| library_example(t, Space::Joint))
         .collect();
     let library = Library::train(&examples, knots.knots, LwrParams::default())?;
     let mut ws = library.workspace();

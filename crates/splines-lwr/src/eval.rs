@@ -171,7 +171,8 @@ pub struct EvalOutput {
     pub config: EvalConfig,
 }
 
-fn normalized(ex: &ExampleThrow, space: Space) -> NormalizedExample {
+/// A designed throw in normalised time, for knot extraction in `space`.
+pub fn normalized(ex: &ExampleThrow, space: Space) -> NormalizedExample {
     NormalizedExample {
         s: ex.times.iter().map(|t| t / ex.duration).collect(),
         points: match space {
@@ -181,7 +182,9 @@ fn normalized(ex: &ExampleThrow, space: Space) -> NormalizedExample {
     }
 }
 
-fn library_example(ex: &ExampleThrow, space: Space) -> Example {
+/// A designed throw as a library example in `space` (positions, velocities, and the
+/// release as event 0).
+pub fn library_example(ex: &ExampleThrow, space: Space) -> Example {
     let (positions, velocities) = match space {
         Space::Joint => (ex.joints.clone(), ex.joint_velocity.clone()),
         Space::Cartesian => (
