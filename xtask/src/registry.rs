@@ -145,7 +145,7 @@ pub const DATASETS: &[Dataset] = &[
         description: "ball-throwing example movements and goals (paper 01)",
         issue: 4,
         version: 1,
-        generate: None,
+        generate: Some(crate::ude2007::generate_throwing),
     },
     Dataset {
         name: "pointing",

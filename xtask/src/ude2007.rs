@@ -57,9 +57,71 @@ fn grid_cm(grid: f64) -> u32 {
     (grid * 100.0).round() as u32
 }
 
+/// `cargo xtask gen throwing`: the designed example throws of the 0.25 m training grid
+/// (153 baskets; the 0.5 and 1.0 m grids are subsets) as MCAP — per throw the joint
+/// trajectory (`/throw/NNN/joints`, channels named after the arm's joints) and the palm
+/// in the throwing plane (`/throw/NNN/palm`, x = distance, y = height) — plus
+/// `index.json` with each throw's goal, duration, release time and topics. The throws
+/// are deterministic (no random draws); the seed only names the run.
+pub fn generate_throwing(dir: &std::path::Path, _seed: u64) -> Result<serde_json::Value> {
+    use oac_core::{McapWriter, Trajectory};
+    use splines_lwr::sim::{goal_grid, ThrowSetup, Thrower};
+    let setup = ThrowSetup::default();
+    let model = robot_model::Model::from_urdf_str(splines_lwr::eval::ARM_URDF)?;
+    let joint_names: Vec<String> = model.dof_names().iter().map(|s| s.to_string()).collect();
+    let thrower = Thrower::new(model, setup.clone())?;
+    let goals = goal_grid(&setup, 0.25);
+    let throws = thrower.design_many(&goals)?;
+    let mut w = McapWriter::create(dir.join("throws.mcap"))?;
+    let names: Vec<&str> = joint_names.iter().map(String::as_str).collect();
+    let mut index = Vec::new();
+    let bar = crate::report::progress(throws.len() as u64, "writing throws");
+    for (k, t) in throws.iter().enumerate() {
+        bar.inc(1);
+        let joints = Trajectory::new(t.times.clone(), names.len(), t.joints.clone())?;
+        let palm = Trajectory::new(
+            t.times.clone(),
+            2,
+            t.cartesian.iter().flatten().copied().collect(),
+        )?;
+        let (jt, pt) = (
+            format!("/throw/{k:03}/joints"),
+            format!("/throw/{k:03}/palm"),
+        );
+        w.write_trajectory(&jt, &joints, Some(&names))?;
+        w.write_trajectory(&pt, &palm, Some(&["x", "y"]))?;
+        index.push(serde_json::json!({
+            "goal": t.goal,
+            "duration_s": t.duration,
+            "release_time_s": t.release_time,
+            "release_position": t.release_position,
+            "release_velocity": t.release_velocity,
+            "joints_topic": jt,
+            "palm_topic": pt,
+        }));
+    }
+    bar.finish_and_clear();
+    w.finish()?;
+    std::fs::write(
+        dir.join("index.json"),
+        serde_json::to_string_pretty(&index)? + "\n",
+    )?;
+    Ok(serde_json::json!({
+        "setup": setup,
+        "grid_spacing_m": 0.25,
+        "throws": throws.len(),
+        "model": "datasets/models/humanoid_arm_7dof.urdf",
+        "docs": "docs/ude2007-throwing.md",
+    }))
+}
+
 /// Runs the evaluation and builds the report.
 pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let config = EvalConfig::new(ctx.quick);
+    // The training throws are designed deterministically in memory by the protocol;
+    // the same throws are the `throwing` dataset, generated on demand here so the
+    // report names the data it stands on.
+    let (_, manifest) = ctx.dataset("throwing")?;
     let out = run(&config)?;
     let mut metrics = BTreeMap::new();
     for c in &out.conditions {
@@ -294,6 +356,11 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         seed: ctx.seed,
         git_commit: ctx.git_commit.clone(),
         protocol: serde_json::json!({
+            "dataset": {
+                "name": "throwing",
+                "manifest_fnv1a": crate::gen::manifest_hash(&manifest)?,
+                "generator_version": manifest.generator_version,
+            },
             "config": config,
             "knots": out.knots,
             "throws_per_condition": out.conditions.first().map(|c| c.full.n),
