@@ -1,13 +1,17 @@
 #![doc = include_str!("../README.md")]
 
-/// Errors of `phmm`.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum Error {
-    /// An error from `oac-core` (input validation, geometry, files).
-    #[error(transparent)]
-    Core(#[from] oac_core::Error),
-}
+pub mod dataset;
+pub mod error;
+pub mod hmm;
+pub mod interp;
+pub mod sync;
+pub mod synthesis;
 
-/// `Result` with this crate's [`Error`].
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub use error::{Error, Result};
+pub use hmm::{
+    BaumWelch, CovarianceKind, Emission, FitReport, Hmm, Posteriors, Sample, Transitions,
+    ViterbiPath, Workspace,
+};
+pub use interp::interpolate;
+pub use sync::{train_synchronized, SyncParams, Synchronized};
+pub use synthesis::synthesize;

@@ -1,0 +1,138 @@
+//! Interpolation, synchronised exemplar training and synthesis on a known family.
+
+#![allow(clippy::unwrap_used)] // tests may unwrap (CONVENTIONS.md)
+
+use oac_core::rng_from_seed;
+use phmm::hmm::{BaumWelch, CovarianceKind, Hmm};
+use phmm::interp::{
+    affine3_weights, bilinear_weights, interpolate, linear_weights, trilinear_weights,
+};
+use phmm::sync::{train_synchronized, SyncParams};
+use phmm::synthesis::synthesize;
+use rand::RngExt;
+use rand_distr::{Distribution, Normal};
+
+const T: usize = 50;
+
+/// The family: x = s, y = u·sin(πs) over phase s ∈ [0, 1].
+fn truth(u: f64, s: f64) -> [f64; 2] {
+    [s, u * (std::f64::consts::PI * s).sin()]
+}
+
+/// A repetition: a random smooth time warp and 5 mm noise, `T` samples.
+fn repetition(u: f64, rng: &mut impl rand::Rng) -> Vec<f64> {
+    let a: f64 = rng.random_range(-0.15..0.15);
+    let noise = Normal::new(0.0, 0.005).unwrap();
+    (0..T)
+        .flat_map(|k| {
+            let r = k as f64 / (T - 1) as f64;
+            let s = r + a * r * (1.0 - r); // monotone for |a| < 1
+            let p = truth(u, s);
+            [p[0] + noise.sample(rng), p[1] + noise.sample(rng)]
+        })
+        .collect()
+}
+
+fn trained(us: &[f64]) -> (Hmm, Vec<Hmm>) {
+    let mut rng = rng_from_seed(3);
+    let groups_owned: Vec<Vec<Vec<f64>>> = us
+        .iter()
+        .map(|&u| (0..6).map(|_| repetition(u, &mut rng)).collect())
+        .collect();
+    let groups: Vec<Vec<&[f64]>> = groups_owned
+        .iter()
+        .map(|g| g.iter().map(Vec::as_slice).collect())
+        .collect();
+    let all: Vec<&[f64]> = groups.iter().flatten().copied().collect();
+    let init =
+        Hmm::left_right_with_durations_from_segments(&all, 2, 10, 3, 7, CovarianceKind::Full, 1e-6)
+            .unwrap();
+    let params = SyncParams {
+        global: BaumWelch {
+            max_iterations: 20,
+            ..BaumWelch::default()
+        },
+        extra_iterations: 0,
+    };
+    let s = train_synchronized(init, &groups, &params).unwrap();
+    (s.global, s.exemplars)
+}
+
+#[test]
+fn weights_are_affine_and_select_corners() {
+    assert_eq!(linear_weights(0.25), [0.75, 0.25]);
+    assert_eq!(bilinear_weights(1.0, 0.0), [0.0, 1.0, 0.0, 0.0]);
+    assert!((bilinear_weights(0.3, 0.7).iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    assert_eq!(trilinear_weights(0.0, 1.0, 1.0)[6], 1.0);
+    assert!((trilinear_weights(0.2, 0.5, 0.9).iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    assert_eq!(affine3_weights(0.0, 0.0), [1.0, 0.0, 0.0]);
+}
+
+#[test]
+fn interpolation_at_an_exemplar_reproduces_it() {
+    let (_, ex) = trained(&[0.0, 1.0]);
+    let m = interpolate(&[&ex[0], &ex[1]], &[1.0, 0.0]).unwrap();
+    for (a, b) in m.emissions().iter().zip(ex[0].emissions()) {
+        assert!((a.mean() - b.mean()).amax() < 1e-12);
+        assert!((a.covariance() - b.covariance()).amax() < 1e-12);
+    }
+    // Transitions go through linear probabilities: equal up to rounding.
+    for (a, b) in m
+        .expected_durations()
+        .iter()
+        .zip(ex[0].expected_durations())
+    {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn exemplar_states_are_aligned_in_phase() {
+    let (_, ex) = trained(&[0.0, 1.0]);
+    // x = phase: state i covers the same phase in both exemplars.
+    for (a, b) in ex[0].emissions().iter().zip(ex[1].emissions()) {
+        assert!(
+            (a.mean()[0] - b.mean()[0]).abs() < 0.05,
+            "{} vs {}",
+            a.mean()[0],
+            b.mean()[0]
+        );
+    }
+}
+
+#[test]
+fn synthesis_between_exemplars_follows_the_family() {
+    let (_, ex) = trained(&[0.0, 1.0]);
+    for u in [0.0, 0.3, 0.5, 1.0] {
+        let m = interpolate(&[&ex[0], &ex[1]], &linear_weights(u)).unwrap();
+        let tr = synthesize(&m, 100, 0.04).unwrap();
+        // Compare with the family at the same phase (x coordinate = phase).
+        let mut worst: f64 = 0.0;
+        for s in tr.samples() {
+            if s[0] > 0.1 && s[0] < 0.9 {
+                worst = worst.max((s[1] - truth(u, s[0])[1]).abs());
+            }
+        }
+        assert!(worst < 0.06, "u = {u}: {worst}");
+    }
+}
+
+#[test]
+fn extrapolated_covariances_stay_positive_definite() {
+    let (_, ex) = trained(&[0.0, 1.0]);
+    let m = interpolate(&[&ex[0], &ex[1]], &[-0.1, 1.1]).unwrap();
+    for g in m.emissions() {
+        assert!(g.covariance().clone().symmetric_eigen().eigenvalues.min() > 0.0);
+    }
+}
+
+#[test]
+fn misaligned_or_bad_inputs_are_errors() {
+    let (_, ex) = trained(&[0.0, 1.0]);
+    assert!(interpolate(&[], &[]).is_err());
+    assert!(interpolate(&[&ex[0], &ex[1]], &[0.5]).is_err());
+    assert!(interpolate(&[&ex[0], &ex[1]], &[0.5, 0.6]).is_err());
+    assert!(interpolate(&[&ex[0], &ex[1]], &[f64::NAN, 1.0]).is_err());
+    assert!(synthesize(&ex[0], 1, 0.04).is_err());
+    assert!(train_synchronized(ex[0].clone(), &[], &SyncParams::default()).is_err());
+}
