@@ -4,6 +4,7 @@ pub mod dataset;
 pub mod error;
 pub mod hmm;
 pub mod interp;
+pub mod recognize;
 pub mod sync;
 pub mod synthesis;
 

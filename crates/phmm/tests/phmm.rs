@@ -136,3 +136,91 @@ fn misaligned_or_bad_inputs_are_errors() {
     assert!(synthesize(&ex[0], 1, 0.04).is_err());
     assert!(train_synchronized(ex[0].clone(), &[], &SyncParams::default()).is_err());
 }
+
+/// A 2-parameter family: x = s, y = u·sin(πs), z = v·s².
+fn repetition2(u: f64, v: f64, rng: &mut impl rand::Rng) -> Vec<f64> {
+    let a: f64 = rng.random_range(-0.15..0.15);
+    let noise = Normal::new(0.0, 0.005).unwrap();
+    (0..T)
+        .flat_map(|k| {
+            let r = k as f64 / (T - 1) as f64;
+            let s = r + a * r * (1.0 - r);
+            [
+                s + noise.sample(rng),
+                u * (std::f64::consts::PI * s).sin() + noise.sample(rng),
+                v * s * s + noise.sample(rng),
+            ]
+        })
+        .collect()
+}
+
+fn grid(n: usize) -> phmm::recognize::ExemplarGrid {
+    let mut rng = rng_from_seed(9);
+    let coords: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+    let mut owned = Vec::new();
+    for &v in &coords {
+        for &u in &coords {
+            owned.push(
+                (0..6)
+                    .map(|_| repetition2(u, v, &mut rng))
+                    .collect::<Vec<_>>(),
+            );
+        }
+    }
+    let groups: Vec<Vec<&[f64]>> = owned
+        .iter()
+        .map(|g| g.iter().map(Vec::as_slice).collect())
+        .collect();
+    let all: Vec<&[f64]> = groups.iter().flatten().copied().collect();
+    let init =
+        Hmm::left_right_with_durations_from_segments(&all, 3, 10, 3, 7, CovarianceKind::Full, 1e-6)
+            .unwrap();
+    let params = SyncParams {
+        global: BaumWelch {
+            max_iterations: 20,
+            ..BaumWelch::default()
+        },
+        extra_iterations: 0,
+    };
+    let s = train_synchronized(init, &groups, &params).unwrap();
+    phmm::recognize::ExemplarGrid::new(coords.clone(), coords, s.exemplars).unwrap()
+}
+
+#[test]
+fn recognition_recovers_the_parameter_of_a_new_movement() {
+    use phmm::recognize::{classify, RecogParams};
+    let mut rng = rng_from_seed(77);
+    for n in [2, 3] {
+        let g = grid(n);
+        for &(u, v) in &[(0.3, 0.6), (0.75, 0.2), (0.5, 0.5)] {
+            let x = repetition2(u, v, &mut rng);
+            let r = g.recognise(&x, &RecogParams::default()).unwrap();
+            let err = (r.u - u).hypot(r.v - v);
+            println!(
+                "{n}x{n} grid: ({u}, {v}) -> ({:.3}, {:.3}), {} evaluations",
+                r.u, r.v, r.evaluations
+            );
+            assert!(
+                err < 0.08,
+                "{n}x{n}: ({u}, {v}) recognised as ({}, {})",
+                r.u,
+                r.v
+            );
+        }
+    }
+    // Classification between two movement types (here the same grid twice: both
+    // give the same likelihood and the first wins ties).
+    let g = grid(2);
+    let x = repetition2(0.4, 0.4, &mut rng);
+    let (best, recs) = classify(&[&g, &g], &x, &RecogParams::default()).unwrap();
+    assert_eq!(recs.len(), 2);
+    assert_eq!(best, 0);
+    // A sequence whose length is not a multiple of the dimension is an error.
+    assert!(g.recognise(&x[..5], &RecogParams::default()).is_err());
+    // So is a bad setting.
+    let bad = RecogParams {
+        inflation: 0.5,
+        ..RecogParams::default()
+    };
+    assert!(g.recognise(&x, &bad).is_err());
+}
