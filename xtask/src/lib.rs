@@ -4,6 +4,8 @@
 
 pub mod figure;
 pub mod gen;
+pub mod herzog2007;
+pub mod herzog2008;
 pub mod registry;
 pub mod report;
 pub mod ude2007;

@@ -94,7 +94,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Herzog, Krüger, Grest, Parametric HMMs for recognition and synthesis of movements (tech. report 2008)",
         krate: "phmm",
         issue: 5,
-        eval: None,
+        eval: Some(crate::herzog2008::eval),
     },
     Paper {
         id: "herzog2007",
@@ -102,7 +102,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Herzog, Krüger, Grest, Exemplar-based parametric HMMs (VMV 2007)",
         krate: "phmm",
         issue: 5,
-        eval: None,
+        eval: None, // herzog2007: protocol being written (crate::herzog2007::eval)
     },
     Paper {
         id: "azad2007",

@@ -2,11 +2,14 @@
 
 pub mod dataset;
 pub mod error;
+pub mod eval2007;
+pub mod eval2008;
 pub mod hmm;
 pub mod interp;
 pub mod recognize;
 pub mod sync;
 pub mod synthesis;
+pub mod wilson;
 
 pub use error::{Error, Result};
 pub use hmm::{

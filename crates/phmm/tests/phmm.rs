@@ -224,3 +224,35 @@ fn recognition_recovers_the_parameter_of_a_new_movement() {
     };
     assert!(g.recognise(&x, &bad).is_err());
 }
+
+#[test]
+fn warped_rms_of_eq3_is_invariant_to_timing_and_sees_offsets() {
+    use oac_core::Trajectory;
+    use phmm::eval2008::warped_rms;
+    // One marker moving along a curve; the same path played with another timing.
+    let path = |s: f64| [s, (3.0 * s).sin(), 0.5 * s * s];
+    let a: Vec<f64> = (0..100).flat_map(|k| path(k as f64 / 99.0)).collect();
+    let b: Vec<f64> = (0..100)
+        .flat_map(|k| {
+            let r = k as f64 / 99.0;
+            path(r * r * (3.0 - 2.0 * r))
+        })
+        .collect();
+    let ta = Trajectory::uniform(0.0, 0.01, 3, a.clone()).unwrap();
+    let tb = Trajectory::uniform(0.0, 0.01, 3, b).unwrap();
+    assert!(warped_rms(&ta, &ta).unwrap() < 1e-12);
+    assert!(
+        warped_rms(&ta, &tb).unwrap() < 0.01,
+        "{}",
+        warped_rms(&ta, &tb).unwrap()
+    );
+    // A constant 2 cm offset of the marker is seen as 2 cm.
+    let off: Vec<f64> = a
+        .chunks(3)
+        .flat_map(|p| [p[0], p[1], p[2] + 0.02])
+        .collect();
+    let to = Trajectory::uniform(0.0, 0.01, 3, off).unwrap();
+    assert!((warped_rms(&ta, &to).unwrap() - 0.02).abs() < 1e-9);
+    let two = Trajectory::uniform(0.0, 0.01, 2, vec![0.0; 20]).unwrap();
+    assert!(warped_rms(&ta, &two).is_err());
+}

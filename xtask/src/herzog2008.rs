@@ -1,0 +1,181 @@
+//! `cargo xtask eval herzog2008`: Herzog, Krüger & Grest 2008 (paper 02), §5: synthesis
+//! and recognition errors over the 5 × 7 test raster, classification rates, heat maps
+//! (Figs. 6-10, 12-15) and the log-likelihood surface (Fig. 11). The protocol lives in
+//! `phmm::eval2008`; this module only builds the report.
+
+use crate::figure::HeatMap;
+use crate::registry::EvalContext;
+use crate::report::{Better, Metric, Report, Table};
+use anyhow::Result;
+use phmm::eval2008::{run, Eval2008Config};
+use std::collections::BTreeMap;
+
+fn metric(value: f64, paper: Option<f64>, unit: &str, better: Better, tol: f64) -> Metric {
+    Metric {
+        value,
+        paper,
+        unit: unit.into(),
+        better,
+        tol,
+        check: true,
+    }
+}
+
+/// Runs the evaluation and builds the report.
+pub fn eval(ctx: &EvalContext) -> Result<Report> {
+    let config = Eval2008Config::new(ctx.quick);
+    let out = run(&config)?;
+    let mut metrics = BTreeMap::new();
+    let mut rows = Vec::new();
+    for r in &out.results {
+        let a = r.action.name();
+        let n = r.raster;
+        // Paper 02 §5.2-5.3 gives numbers for the 3 × 3 PHMMs only (≈ 1.8 cm synthesis,
+        // ≈ 2 cm recognition, "slightly smaller" than Wilson's); 2 × 2 only as figures.
+        let (ps, pr) = if n == 3 {
+            (Some(1.8), Some(2.0))
+        } else {
+            (None, None)
+        };
+        let s = 100.0 * r.synth_inner;
+        let e = 100.0 * r.recog_inner;
+        metrics.insert(
+            format!("{a}_synth_inner_cm_{n}x{n}"),
+            metric(s, ps, "cm", Better::Lower, (0.1 * s).max(0.1)),
+        );
+        metrics.insert(
+            format!("{a}_recog_inner_cm_{n}x{n}"),
+            metric(e, pr, "cm", Better::Lower, (0.15 * e).max(0.1)),
+        );
+        rows.push(vec![
+            format!("{a}, {n} × {n} PHMM"),
+            Table::cell(&metric(s, ps, "cm", Better::Lower, 0.0), 2),
+            Table::cell(&metric(e, pr, "cm", Better::Lower, 0.0), 2),
+        ]);
+    }
+    let mut class_rows = Vec::new();
+    for &(n, rate) in &out.class_rates {
+        let paper = if n == 2 { 94.0 } else { 93.0 };
+        let pct = 100.0 * rate;
+        metrics.insert(
+            format!("class_rate_{n}x{n}"),
+            metric(pct, Some(paper), "%", Better::Higher, 2.0),
+        );
+        class_rows.push(vec![
+            format!("{n} × {n} PHMMs"),
+            Table::cell(&metric(pct, Some(paper), "%", Better::Higher, 0.0), 1),
+        ]);
+    }
+    for (name, value, unit) in [
+        ("recognise_ms", out.recognise_ms, "ms"),
+        ("eval_s", out.eval_s, "s"),
+    ] {
+        metrics.insert(
+            name.into(),
+            Metric {
+                value,
+                paper: None,
+                unit: unit.into(),
+                better: Better::Lower,
+                tol: 0.0,
+                check: false,
+            },
+        );
+    }
+    let mut header = vec!["model".to_string()];
+    for col in ["synthesis (inner)", "recognition (inner)"] {
+        header.extend([format!("{col}: paper"), "ours".into(), "Δ".into()]);
+    }
+    let tables = vec![
+        Table {
+            caption: "Synthesis (eq. 3) and recognition errors over the inner test raster, cm: paper | ours | Δ".into(),
+            header,
+            rows,
+        },
+        Table {
+            caption: "Classification rate of the test movements (pointing vs. grasping), %".into(),
+            header: vec!["models".into(), "paper".into(), "ours".into(), "Δ".into()],
+            rows: class_rows,
+        },
+    ];
+    let (na, nd) = out.test_raster;
+    let xs: Vec<f64> = (0..na).map(|i| 80.0 * i as f64 / (na - 1) as f64).collect();
+    let ys: Vec<f64> = (0..nd).map(|i| 30.0 * i as f64 / (nd - 1) as f64).collect();
+    let mut heatmaps = Vec::new();
+    for r in &out.results {
+        for (kind, values) in [("synth", &r.synth), ("recog", &r.recog)] {
+            heatmaps.push(HeatMap {
+                name: format!("{kind}-{}-{}x{}", r.action.name(), r.raster, r.raster),
+                title: format!(
+                    "{} error of {}, {} × {} PHMM",
+                    if kind == "synth" {
+                        "Synthesis"
+                    } else {
+                        "Recognition"
+                    },
+                    r.action.name(),
+                    r.raster,
+                    r.raster
+                ),
+                x_label: "across the table (cm)".into(),
+                y_label: "depth (cm)".into(),
+                xs: xs.clone(),
+                ys: ys.clone(),
+                values: values.iter().map(|e| 100.0 * e).collect(),
+                value_label: "error (cm)".into(),
+            });
+        }
+    }
+    let grid: Vec<f64> = (0..21).map(|i| i as f64 / 20.0).collect();
+    let finite_min = out
+        .loglik_surface
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    heatmaps.push(HeatMap {
+        name: "fig11-loglik".into(),
+        title: "Fig. 11 — log-likelihood over (u, v) for a pointing movement at (0.5, 0.5)".into(),
+        x_label: "u".into(),
+        y_label: "v".into(),
+        xs: grid.clone(),
+        ys: grid,
+        values: out
+            .loglik_surface
+            .iter()
+            .map(|x| if x.is_finite() { *x } else { finite_min })
+            .collect(),
+        value_label: "log-likelihood".into(),
+    });
+    let mut notes = vec![
+        "Data: synthetic seated pointing/grasping motion capture (phmm::dataset, docs/herzog-pointing-grasping.md), calibrated to paper 03's intrinsic errors; the papers' own recordings are not available, so the comparison is with their reported figures on our data.".into(),
+        "Models: 20-state left-right HMMs with stays of 4-6 steps and diagonal covariances; the reference of each test position is an 80-state HMM of its 4 test repetitions, re-synthesized (eq. 3).".into(),
+        "Wilson & Bobick's linear PHMM baseline is not in this report yet (issue #5 in progress).".into(),
+    ];
+    if ctx.quick {
+        notes.push(format!(
+            "--quick: {} training repetitions, a {} × {} test raster with {} repetitions; paper columns refer to the full protocol.",
+            config.train_repetitions, na, nd, config.test_repetitions
+        ));
+    }
+    Ok(Report {
+        paper: "herzog2008".into(),
+        title: "Herzog, Krüger, Grest, Parametric HMMs for recognition and synthesis of movements (tech. report 2008)".into(),
+        quick: ctx.quick,
+        seed: ctx.seed,
+        git_commit: ctx.git_commit.clone(),
+        protocol: serde_json::json!({
+            "config": config,
+            "seeds": {"train": phmm::eval2008::SEED_TRAIN, "test": phmm::eval2008::SEED_TEST},
+            "states": phmm::eval2008::STATES,
+            "durations": phmm::eval2008::DURATIONS,
+            "samples": phmm::eval2008::SAMPLES,
+        }),
+        metrics,
+        tables,
+        notes,
+        wall_time_s: 0.0,
+        figures: vec![],
+        heatmaps,
+    })
+}
