@@ -130,6 +130,35 @@ fn training_recovers_slopes_and_offsets_and_never_decreases_the_likelihood() {
     assert_eq!(model.param_mean(), &[0.5, 0.5]);
 }
 
+/// From a poor start (uniform segmentation, no Baum-Welch) with full covariances and
+/// transition re-estimation EM takes many steps; none may lose likelihood.
+#[test]
+fn training_from_uniform_segmentation_is_monotone() {
+    let (seqs, params) = training_set(&truth(), 3, 17);
+    let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+    let init = Hmm::left_right_with_durations_from_segments(
+        &refs,
+        DIM,
+        N,
+        D_MIN,
+        D_MAX,
+        CovarianceKind::Full,
+        1e-6,
+    )
+    .unwrap();
+    let settings = WilsonParams {
+        max_iterations: 40,
+        tolerance: 1e-9,
+        ..WilsonParams::default()
+    };
+    let (_, report) = LinearPhmm::train(&init, &refs, &params, &settings).unwrap();
+    let lls = &report.log_likelihoods;
+    assert!(report.iterations >= 3, "{report:?}");
+    for w in lls.windows(2) {
+        assert!(w[1] >= w[0] - 1e-9 * w[0].abs(), "{lls:?}");
+    }
+}
+
 #[test]
 fn training_is_deterministic() {
     let (a, ra) = trained();
