@@ -246,13 +246,15 @@ fn warped_rms_of_eq3_is_invariant_to_timing_and_sees_offsets() {
         "{}",
         warped_rms(&ta, &tb).unwrap()
     );
-    // A constant 2 cm offset of the marker is seen as 2 cm.
+    // A constant 2 cm offset of the marker is seen (warping can only lower it a little,
+    // by pairing points along the path).
     let off: Vec<f64> = a
         .chunks(3)
         .flat_map(|p| [p[0], p[1], p[2] + 0.02])
         .collect();
     let to = Trajectory::uniform(0.0, 0.01, 3, off).unwrap();
-    assert!((warped_rms(&ta, &to).unwrap() - 0.02).abs() < 1e-9);
+    let e = warped_rms(&ta, &to).unwrap();
+    assert!(e > 0.015 && e <= 0.02 + 1e-9, "{e}");
     let two = Trajectory::uniform(0.0, 0.01, 2, vec![0.0; 20]).unwrap();
     assert!(warped_rms(&ta, &two).is_err());
 }
