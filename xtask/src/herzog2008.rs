@@ -30,25 +30,34 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     for r in &out.results {
         let a = r.action.name();
         let n = r.raster;
-        // Paper 02 §5.2-5.3 gives numbers for the 3 × 3 PHMMs only (≈ 1.8 cm synthesis,
-        // ≈ 2 cm recognition, "slightly smaller" than Wilson's); 2 × 2 only as figures.
-        let (ps, pr) = if n == 3 {
-            (Some(1.8), Some(2.0))
-        } else {
-            (None, None)
+        // Paper 02 §5.2-5.3 gives numbers for the 3 × 3 models only: ≈ 1.8 cm synthesis
+        // and ≈ 2 cm recognition for ours, ≈ 2.5 cm synthesis and ≈ 2 cm recognition
+        // ("slightly" larger than ours) for Wilson & Bobick; 2 × 2 only as figures.
+        let (ps, pr) = match (n, r.wilson) {
+            (3, false) => (Some(1.8), Some(2.0)),
+            (3, true) => (Some(2.5), Some(2.0)),
+            _ => (None, None),
         };
+        let prefix = if r.wilson { "wilson_" } else { "" };
         let s = 100.0 * r.synth_inner;
         let e = 100.0 * r.recog_inner;
         metrics.insert(
-            format!("{a}_synth_inner_cm_{n}x{n}"),
+            format!("{prefix}{a}_synth_inner_cm_{n}x{n}"),
             metric(s, ps, "cm", Better::Lower, (0.1 * s).max(0.1)),
         );
         metrics.insert(
-            format!("{a}_recog_inner_cm_{n}x{n}"),
+            format!("{prefix}{a}_recog_inner_cm_{n}x{n}"),
             metric(e, pr, "cm", Better::Lower, (0.15 * e).max(0.1)),
         );
         rows.push(vec![
-            format!("{a}, {n} × {n} PHMM"),
+            format!(
+                "{a}, {}, {n} × {n}",
+                if r.wilson {
+                    "Wilson & Bobick"
+                } else {
+                    "exemplar PHMM"
+                }
+            ),
             Table::cell(&metric(s, ps, "cm", Better::Lower, 0.0), 2),
             Table::cell(&metric(e, pr, "cm", Better::Lower, 0.0), 2),
         ]);
@@ -66,6 +75,15 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             Table::cell(&metric(pct, Some(paper), "%", Better::Higher, 0.0), 1),
         ]);
     }
+    let wr = 100.0 * out.wilson_class_rate_3x3;
+    metrics.insert(
+        "wilson_class_rate_3x3".into(),
+        metric(wr, Some(95.0), "%", Better::Higher, 2.0),
+    );
+    class_rows.push(vec![
+        "Wilson & Bobick, 3 × 3".into(),
+        Table::cell(&metric(wr, Some(95.0), "%", Better::Higher, 0.0), 1),
+    ]);
     for (name, value, unit) in [
         ("recognise_ms", out.recognise_ms, "ms"),
         ("eval_s", out.eval_s, "s"),
@@ -105,7 +123,13 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     for r in &out.results {
         for (kind, values) in [("synth", &r.synth), ("recog", &r.recog)] {
             heatmaps.push(HeatMap {
-                name: format!("{kind}-{}-{}x{}", r.action.name(), r.raster, r.raster),
+                name: format!(
+                    "{kind}-{}{}-{}x{}",
+                    if r.wilson { "wilson-" } else { "" },
+                    r.action.name(),
+                    r.raster,
+                    r.raster
+                ),
                 title: format!(
                     "{} error of {}, {} × {} PHMM",
                     if kind == "synth" {
@@ -150,7 +174,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let mut notes = vec![
         "Data: synthetic seated pointing/grasping motion capture (phmm::dataset, docs/herzog-pointing-grasping.md), calibrated to paper 03's intrinsic errors; the papers' own recordings are not available, so the comparison is with their reported figures on our data.".into(),
         "Models: 20-state left-right HMMs with stays of 4-6 steps and diagonal covariances; the reference of each test position is an 80-state HMM of its 4 test repetitions, re-synthesized (eq. 3).".into(),
-        "Wilson & Bobick's linear PHMM baseline is not in this report yet (issue #5 in progress).".into(),
+        "Wilson & Bobick: the linear PHMM (state means linear in θ = (u, v)), trained by EM with known θ from a global Baum-Welch model, θ recovered by EM within [-ε, 1+ε]² from a 3 × 3 grid of starts (phmm::wilson).".into(),
     ];
     if ctx.quick {
         notes.push(format!(

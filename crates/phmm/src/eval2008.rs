@@ -27,6 +27,7 @@ use crate::hmm::{BaumWelch, CovarianceKind, Hmm};
 use crate::recognize::{classify, ExemplarGrid, RecogParams};
 use crate::sync::{train_synchronized, SyncParams};
 use crate::synthesis::synthesize;
+use crate::wilson::{LinearPhmm, WilsonParams, WilsonRecogniseParams};
 use oac_core::{Dtw, StepPattern, Trajectory};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -81,6 +82,8 @@ impl Eval2008Config {
 /// Results of one movement type and one training raster.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TypeResult {
+    /// `false`: the exemplar PHMM; `true`: Wilson & Bobick's linear PHMM.
+    pub wilson: bool,
     /// Movement type.
     pub action: Action,
     /// Training raster side (2 or 3).
@@ -102,6 +105,8 @@ pub struct Eval2008Output {
     pub results: Vec<TypeResult>,
     /// Classification rate per training raster `(raster, rate)`.
     pub class_rates: Vec<(usize, f64)>,
+    /// Classification rate of Wilson & Bobick's PHMMs trained on the 3 × 3 raster.
+    pub wilson_class_rate_3x3: f64,
     /// Test positions `(u, v)`, row-major over depth × across.
     pub test_uv: Vec<[f64; 2]>,
     /// Test raster `(across, depth)`.
@@ -166,6 +171,51 @@ fn train_grid(recs: &[Recording], n: usize, uvs: &[[f64; 2]]) -> Result<Exemplar
     let s = train_synchronized(init, &groups, &params)?;
     let coords: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
     ExemplarGrid::new(coords.clone(), coords, s.exemplars)
+}
+
+/// Trains Wilson & Bobick's linear PHMM on the raster recordings with known
+/// parameters `θ = (u, v)`, from a global Baum-Welch model of the same form.
+fn train_wilson(recs: &[Recording], uvs: &[[f64; 2]]) -> Result<LinearPhmm> {
+    let chosen: Vec<(&Recording, Vec<f64>)> = recs
+        .iter()
+        .filter(|r| {
+            uvs.iter().any(|uv| {
+                (uv[0] - r.table_uv[0]).abs() < 1e-9 && (uv[1] - r.table_uv[1]).abs() < 1e-9
+            })
+        })
+        .map(|r| resample(r, SAMPLES).map(|t| (r, flatten(&t))))
+        .collect::<Result<Vec<_>>>()?;
+    let seqs: Vec<&[f64]> = chosen.iter().map(|(_, s)| s.as_slice()).collect();
+    let thetas: Vec<Vec<f64>> = chosen.iter().map(|(r, _)| r.table_uv.to_vec()).collect();
+    let dim = seqs
+        .first()
+        .map(|s| s.len() / SAMPLES)
+        .ok_or(Error::Empty {
+            what: "training recordings",
+        })?;
+    let mut init = Hmm::left_right_with_durations_from_segments(
+        &seqs,
+        dim,
+        STATES,
+        DURATIONS.0,
+        DURATIONS.1,
+        CovarianceKind::Diagonal,
+        VARIANCE_FLOOR,
+    )?;
+    BaumWelch {
+        max_iterations: 30,
+        covariance: CovarianceKind::Diagonal,
+        variance_floor: VARIANCE_FLOOR,
+        ..BaumWelch::default()
+    }
+    .fit(&mut init, &seqs)?;
+    let settings = WilsonParams {
+        max_iterations: 30,
+        covariance: CovarianceKind::Diagonal,
+        variance_floor: VARIANCE_FLOOR,
+        ..WilsonParams::default()
+    };
+    Ok(LinearPhmm::train(&init, &seqs, &thetas, &settings)?.0)
 }
 
 /// The reference movement of a test position: an 80-state left-right HMM of its test
@@ -236,6 +286,7 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
     let (na, nd) = config.test_raster;
     let test_uv = raster(na, nd)?;
     let mut grids = Vec::new(); // (action, raster, grid)
+    let mut wilsons = Vec::new(); // (action, raster, linear PHMM)
     let mut tests = Vec::new(); // (action, recordings)
     for (ai, action) in Action::ALL.iter().enumerate() {
         let train = generator.record_many(
@@ -247,6 +298,7 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         for n in [2usize, 3] {
             let uvs = if n == 2 { &corner_uv } else { &train_uv };
             grids.push((*action, n, train_grid(&train, n, uvs)?));
+            wilsons.push((*action, n, train_wilson(&train, uvs)?));
         }
         tests.push((
             *action,
@@ -310,6 +362,65 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
             }
         };
         results.push(TypeResult {
+            wilson: false,
+            action: *action,
+            raster: *n,
+            synth: per_pos.iter().map(|x| x.0).collect(),
+            recog: per_pos.iter().map(|x| x.1).collect(),
+            synth_inner: mean_inner(&|x| x.0),
+            recog_inner: mean_inner(&|x| x.1),
+        });
+    }
+    // Wilson & Bobick: synthesis at θ = (u, v), recognition by EM over θ.
+    let wrp = WilsonRecogniseParams::unit_box(2, rp.eps)?;
+    for (action, n, model) in &wilsons {
+        let recs = &tests
+            .iter()
+            .find(|(a, _)| a == action)
+            .ok_or(Error::Empty { what: "tests" })?
+            .1;
+        let per_pos: Vec<(f64, f64)> = (0..test_uv.len())
+            .into_par_iter()
+            .map(|k| {
+                let reps: Vec<&Recording> =
+                    recs.iter().filter(|r| r.table_uv == test_uv[k]).collect();
+                let seqs = reps
+                    .iter()
+                    .map(|r| resample(r, SAMPLES).map(|t| flatten(&t)))
+                    .collect::<Result<Vec<_>>>()?;
+                let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+                let dim = seqs[0].len() / SAMPLES;
+                let reference = reference(&refs, dim)?;
+                let synth = synthesize(&model.model_at(&test_uv[k])?, SAMPLES, 1.0)?;
+                let e_synth = warped_rms(&synth, &reference)?;
+                let mut ws = crate::hmm::Workspace::new();
+                let mut e_recog = 0.0;
+                for (r, s) in reps.iter().zip(&seqs) {
+                    let got = model.recognise(s, &wrp, &mut ws)?;
+                    let p = params
+                        .table_point(got.theta[0].clamp(-0.2, 1.2), got.theta[1].clamp(-0.2, 1.2));
+                    let t = r.table_point;
+                    e_recog +=
+                        ((p.x - t[0]).powi(2) + (p.y - t[1]).powi(2) + (p.z - t[2]).powi(2)).sqrt();
+                }
+                Ok((e_synth, e_recog / reps.len() as f64))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mean_inner = |f: &dyn Fn(&(f64, f64)) -> f64| {
+            let xs: Vec<f64> = per_pos
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| inner(*k))
+                .map(|(_, x)| f(x))
+                .collect();
+            if xs.is_empty() {
+                f64::NAN
+            } else {
+                xs.iter().sum::<f64>() / xs.len() as f64
+            }
+        };
+        results.push(TypeResult {
+            wilson: true,
             action: *action,
             raster: *n,
             synth: per_pos.iter().map(|x| x.0).collect(),
@@ -354,6 +465,41 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         }
         class_rates.push((n, correct as f64 / all.len() as f64));
     }
+    let w3: Vec<&LinearPhmm> = Action::ALL
+        .iter()
+        .map(|a| {
+            wilsons
+                .iter()
+                .find(|(b, m, _)| b == a && *m == 3)
+                .map(|x| &x.2)
+                .ok_or(Error::Empty {
+                    what: "Wilson model",
+                })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let all_tests: Vec<(usize, Vec<f64>)> = tests
+        .iter()
+        .flat_map(|(a, recs)| {
+            let ai = Action::ALL.iter().position(|b| b == a).unwrap_or(0);
+            recs.iter().map(move |r| (ai, r))
+        })
+        .map(|(ai, r)| resample(r, SAMPLES).map(|t| (ai, flatten(&t))))
+        .collect::<Result<Vec<_>>>()?;
+    let wilson_correct: usize = all_tests
+        .par_iter()
+        .map(|(ai, s)| {
+            let mut ws = crate::hmm::Workspace::new();
+            let lls = w3
+                .iter()
+                .map(|m| m.recognise(s, &wrp, &mut ws).map(|r| r.log_likelihood))
+                .collect::<Result<Vec<f64>>>()?;
+            let best = if lls[1] > lls[0] { 1 } else { 0 };
+            Ok(usize::from(best == *ai))
+        })
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .sum();
+    let wilson_class_rate_3x3 = wilson_correct as f64 / all_tests.len().max(1) as f64;
     // Fig. 11: the log-likelihood surface for a pointing movement at (0.5, 0.5).
     let pointing3 = grids
         .iter()
@@ -373,6 +519,7 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
     Ok(Eval2008Output {
         results,
         class_rates,
+        wilson_class_rate_3x3,
         test_uv,
         test_raster: config.test_raster,
         loglik_surface,

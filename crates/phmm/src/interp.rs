@@ -138,21 +138,30 @@ pub fn interpolate(models: &[&Hmm], weights: &[f64]) -> Result<Hmm> {
     let d = first.dim();
     let mut emissions = Vec::with_capacity(n);
     for i in 0..n {
-        let mut mean = DVector::zeros(d);
-        let mut cov = DMatrix::zeros(d, d);
-        let mut min_var = f64::INFINITY;
         let diagonal = models.iter().all(|m| m.emissions()[i].is_diagonal());
+        let mut mean = DVector::zeros(d);
+        let mut min_var = f64::INFINITY;
         for (m, &w) in models.iter().zip(weights) {
             let g = &m.emissions()[i];
-            mean += g.mean() * w;
-            cov += g.covariance() * w;
+            mean.axpy(w, g.mean(), 1.0);
             min_var = min_var.min(g.covariance().diagonal().min());
         }
         let floor = (SPD_FLOOR_FRACTION * min_var).max(1e-300);
         let g = if diagonal {
-            let var = cov.diagonal().map(|v| v.max(floor));
-            Gaussian::diagonal(mean, var)?
+            // Only the diagonals: O(d) per exemplar instead of O(d²).
+            let mut var: DVector<f64> = DVector::zeros(d);
+            for (m, &w) in models.iter().zip(weights) {
+                let c = m.emissions()[i].covariance();
+                for k in 0..d {
+                    var[k] += w * c[(k, k)];
+                }
+            }
+            Gaussian::diagonal(mean, var.map(|v: f64| v.max(floor)))?
         } else {
+            let mut cov = DMatrix::zeros(d, d);
+            for (m, &w) in models.iter().zip(weights) {
+                cov += m.emissions()[i].covariance() * w;
+            }
             match Gaussian::new(mean.clone(), cov.clone()) {
                 Ok(g) => g,
                 Err(oac_core::Error::NotPositiveDefinite { .. }) => {
