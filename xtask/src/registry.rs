@@ -102,7 +102,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Herzog, Krüger, Grest, Exemplar-based parametric HMMs (VMV 2007)",
         krate: "phmm",
         issue: 5,
-        eval: None, // herzog2007: protocol being written (crate::herzog2007::eval)
+        eval: Some(crate::herzog2007::eval),
     },
     Paper {
         id: "azad2007",

@@ -13,15 +13,24 @@
 //! **Models** (one table row = states `N`, repetitions `R`, exemplars `E`): the first
 //! `R` repetitions of each exemplar (E = 6: all six; E = 4: the outer four corners of
 //! the 3 × 2 raster) train synchronised exemplar HMMs ([`train_synchronized`]: a global
-//! left-right HMM on all of them, then one EM step per exemplar from the global model,
-//! paper 03 §4.2). The models are *plain* left-right HMMs (paper 03 §3, Fig. 1: self or
-//! next transitions) rather than paper 02's explicit-duration chains — 50 samples over
-//! up to 40 states leave stays of 1–3 steps, too short for a duration range to matter.
-//! Covariances are *diagonal*: with 3–9 repetitions per exemplar each state sees only
-//! ≈ 10–30 samples of a 21-D vector, far too few for a full 21 × 21 covariance
-//! (231 parameters); the variance floor [`Eval2007Config::variance_floor_m2`] is
-//! (3.2 mm)², about the marker noise of the recordings (3 mm) — a property of the
-//! sensor, not tuned on test data.
+//! left-right HMM on all of them by Baum-Welch, then one EM step per exemplar from the
+//! global model, paper 03 §4.2). The models are *plain* left-right HMMs (paper 03 §3,
+//! Fig. 1: self or next transitions) rather than paper 02's explicit-duration chains —
+//! 50 samples over up to 40 states leave stays of 1–3 steps, too short for a duration
+//! range to matter.
+//! - The *global* model has full covariances: it sees every exemplar (36–54
+//!   sequences), and its covariances must describe how the whole arm varies across
+//!   table positions, or its responsibilities align the exemplars by position instead
+//!   of by phase (with a diagonal global model the exemplar models reproduce their own
+//!   training movements about twice as badly — measured on training data only).
+//! - The *exemplar* models keep the diagonal of the synchronising step's covariances:
+//!   with 3–9 repetitions each state sees ≈ 10–30 samples of a 21-D vector, too few
+//!   for 21 × 21 covariances. Variance floor [`Eval2007Config::variance_floor_m2`] =
+//!   (3.2 mm)², about the markers' noise (3 mm).
+//! - The exemplars keep the *global transitions* ([`Eval2007Config::shared_transitions`]):
+//!   paper 03 §4.2's M-step re-estimates the output densities only. (Interpolating
+//!   per-exemplar stay probabilities linearly also distorts the expected stays,
+//!   `1/(1 − a)` being far from linear in `a`, and with them the synthesized timing.)
 //!
 //! **Synthesis** (Tabs. 1–2, paper 03 §4.4): for a test position `p` (table
 //! coordinates, m) the three exemplars with the nearest positions `pⁱ` that are not
@@ -38,13 +47,21 @@
 //! recordings is recovered by [`ExemplarGrid::recognise`] (E = 6: first the four outer
 //! exemplars, then the left or the right cell, the recursive left/right choice of
 //! paper 03; E = 4: the single cell), and the recognised position is the bilinear
-//! interpolation of the exemplars' labelled positions, i.e. [`GeneratorParams::table_point`]
-//! of `(u, v)`. Error: distance to the recording's table point (grasping: the object;
-//! pointing: the meant pointing position). For pointing the *fingertip* error is also
-//! given (Tab. 4, lower block): the movement is synthesized (§4.4) at the recovered
-//! parameter, its index-tip marker at the stop (the sample farthest from the start
-//! pose) is compared with the recording's noise-free fingertip stop. Mean and σ over
-//! the 40 recordings.
+//! interpolation of the exemplars' labelled positions, i.e.
+//! [`GeneratorParams::table_point`] of `(u, v)`. Error: distance to the recording's
+//! table point (grasping: the object; pointing: the meant pointing position). For
+//! pointing the *fingertip* error is also given (Tab. 4, lower block): the movement is
+//! synthesized (§4.4) at the recovered parameter, and its index-tip marker at the stop
+//! ([`marker_at_stop`]: the slowest sample in the middle of the movement) is compared
+//! with the recording's noise-free fingertip stop. Mean and σ over the 40 recordings.
+//!
+//! Before the search the exemplar covariances are widened by the observation noise
+//! ([`Exemplars::recognise`]): `σ̂` is estimated from the observed sequence itself
+//! ([`noise_sigma_estimate`]), at least [`Eval2007Config::min_observation_sigma_m`]
+//! (2 cm, chosen on held-out *training* repetitions), and `N(μ, Σ + σ̂² I)` is the
+//! likelihood of a noisy observation. Without it the σ ≈ 1 cm states of noise-free
+//! training data make the likelihood of a σ = 15 cm observation meaningless (errors
+//! near chance), and even noise-free observations get trapped by sharp spurious peaks.
 //!
 //! **Noise** (Tabs. 5–6): the same recognition with i.i.d. Gaussian noise of σ = 5,
 //! 10, 15 cm added to every coordinate of the resampled test sequences (the paper's
@@ -63,12 +80,12 @@ use crate::dataset::{
 use crate::error::{Error, Result};
 use crate::hmm::{BaumWelch, CovarianceKind, Hmm, Workspace};
 use crate::interp::{affine3_weights, interpolate};
-use crate::recognize::{classify, ExemplarGrid, RecogParams};
+use crate::recognize::{ExemplarGrid, RecogParams};
 use crate::sync::{train_synchronized, SyncParams};
 use crate::synthesis::synthesize;
 use nalgebra::{Matrix2, Vector2, Vector3};
 use oac_core::rng::{item_rng, item_seed, rng_from_seed};
-use oac_core::Trajectory;
+use oac_core::{Gaussian, Trajectory};
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -155,8 +172,25 @@ pub struct Eval2007Config {
     pub variance_floor_m2: f64,
     /// Baum-Welch iterations of the global model.
     pub global_iterations: usize,
+    /// Covariances of the global model, whose responsibilities align the exemplars.
+    pub global_covariance: CovarianceKind,
+    /// Covariances of the exemplar models (the synchronising step's re-estimate).
+    pub exemplar_covariance: CovarianceKind,
+    /// Exemplars keep the global model's transitions (paper 03 §4.2 re-estimates only
+    /// the output densities in the synchronising step); `false` keeps the transitions
+    /// that step re-estimates.
+    pub shared_transitions: bool,
     /// Recognition settings.
     pub recog: RecogParams,
+    /// Widen the models by the estimated observation noise before recognition
+    /// ([`Exemplars::recognise`]).
+    pub noise_adaptive: bool,
+    /// Smallest observation σ the models are widened by (m). Chosen on training data
+    /// only: recognition of held-out *training* repetitions (those beyond `R`, and the
+    /// middle exemplars for E = 4) with 0, 0.5, 1, 2, 4 cm; 2 cm had the lowest mean
+    /// error. It keeps the very sharp likelihood peaks of noise-free data (paper 02
+    /// §5.3) from trapping the search.
+    pub min_observation_sigma_m: f64,
     /// Sequences timed for `recognise_ms`.
     pub timed_recognitions: usize,
     /// Log-likelihood evaluations timed for `loglik_us_t100_n20`.
@@ -193,7 +227,12 @@ impl Eval2007Config {
             },
             variance_floor_m2: 1e-5,
             global_iterations: 30,
+            global_covariance: CovarianceKind::Full,
+            exemplar_covariance: CovarianceKind::Diagonal,
+            shared_transitions: true,
             recog: RecogParams::default(),
+            noise_adaptive: true,
+            min_observation_sigma_m: 0.02,
             timed_recognitions: if quick { 4 } else { 20 },
             timed_logliks: if quick { 200 } else { 2000 },
         }
@@ -271,6 +310,13 @@ impl Eval2007Config {
                 "variance_floor_m2",
                 self.variance_floor_m2,
                 "must be finite and positive",
+            );
+        }
+        if !(self.min_observation_sigma_m.is_finite() && self.min_observation_sigma_m >= 0.0) {
+            return bad(
+                "min_observation_sigma_m",
+                self.min_observation_sigma_m,
+                "must be finite and non-negative",
             );
         }
         if let Some(s) = self
@@ -396,6 +442,23 @@ fn table_xy(p: &GeneratorParams, uv: [f64; 2]) -> [f64; 2] {
     [q.x, q.y]
 }
 
+/// The model with every covariance replaced by its diagonal (floored): the diagonal
+/// re-estimate of the same responsibilities.
+fn diagonalised(m: &Hmm, config: &Eval2007Config) -> Result<Hmm> {
+    let floor = config.variance_floor_m2;
+    let emissions = m
+        .emissions()
+        .iter()
+        .map(|g| {
+            Gaussian::diagonal(
+                g.mean().clone(),
+                g.covariance().diagonal().map(|v: f64| v.max(floor)),
+            )
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    m.with_emissions(emissions)
+}
+
 /// Trains the synchronised exemplar models of `setting` on the first `R` repetitions
 /// of its exemplars (module docs).
 pub fn train(data: &ActionData, setting: &Setting, config: &Eval2007Config) -> Result<Exemplars> {
@@ -425,20 +488,37 @@ pub fn train(data: &ActionData, setting: &Setting, config: &Eval2007Config) -> R
         &all,
         dim,
         setting.states,
-        CovarianceKind::Diagonal,
+        config.global_covariance,
         config.variance_floor_m2,
     )?;
     let params = SyncParams {
         global: BaumWelch {
             max_iterations: config.global_iterations,
             tolerance: 1e-6,
-            covariance: CovarianceKind::Diagonal,
+            covariance: config.global_covariance,
             variance_floor: config.variance_floor_m2,
             ..BaumWelch::default()
         },
         extra_iterations: 0,
     };
     let sync = train_synchronized(init, &groups, &params)?;
+    let models = sync
+        .exemplars
+        .iter()
+        .map(|m| {
+            // Paper 03 §4.2: the synchronising M-step re-estimates the output densities
+            // only; the exemplars keep the global model's transitions (module docs).
+            let m = if config.shared_transitions {
+                m.with_transitions(sync.global.transitions().clone())?
+            } else {
+                m.clone()
+            };
+            match (config.global_covariance, config.exemplar_covariance) {
+                (CovarianceKind::Full, CovarianceKind::Diagonal) => diagonalised(&m, config),
+                _ => Ok(m),
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
     let uvs: Vec<[f64; 2]> = chosen.iter().map(|&i| data.exemplar_uvs[i]).collect();
     let (us, vs) = if setting.exemplars == 4 {
         (vec![0.0, 1.0], vec![0.0, 1.0])
@@ -456,12 +536,12 @@ pub fn train(data: &ActionData, setting: &Setting, config: &Eval2007Config) -> R
             });
         }
     }
-    let grid = ExemplarGrid::new(us, vs, sync.exemplars.clone())?;
+    let grid = ExemplarGrid::new(us, vs, models.clone())?;
     Ok(Exemplars {
         setting: *setting,
         points: uvs.iter().map(|uv| table_xy(&data.params, *uv)).collect(),
         uvs,
-        models: sync.exemplars,
+        models,
         grid,
         n_samples: config.n_samples,
         dt_s: config.dt_s(),
@@ -521,7 +601,78 @@ pub fn nearest_three(points: &[[f64; 2]], p: [f64; 2]) -> Result<([usize; 3], [f
     Ok(([i1, i2, i3], affine3_weights(x[0], x[1])))
 }
 
+/// Robust estimate of the white observation noise σ (m) of a row-major `T × D`
+/// sequence: the median absolute second difference over samples and channels,
+/// `σ̂ = median|x_{t+1} − 2x_t + x_{t−1}| / (0.6745 · √6)` (MAD of a Gaussian; the
+/// second difference of white noise has variance 6σ²). Smooth movements have small
+/// second differences almost everywhere, so the median sees the noise.
+pub fn noise_sigma_estimate(seq: &[f64], dim: usize) -> f64 {
+    if dim == 0 {
+        return 0.0;
+    }
+    let t_len = seq.len() / dim;
+    if t_len < 3 {
+        return 0.0;
+    }
+    let mut d2: Vec<f64> = Vec::with_capacity((t_len - 2) * dim);
+    for t in 1..t_len - 1 {
+        for c in 0..dim {
+            let x = |k: usize| seq[k * dim + c];
+            d2.push((x(t + 1) - 2.0 * x(t) + x(t - 1)).abs());
+        }
+    }
+    d2.sort_by(f64::total_cmp);
+    d2[d2.len() / 2] / (0.6745 * 6f64.sqrt())
+}
+
 impl Exemplars {
+    /// Recovers `(u, v)` of a resampled sequence ([`ExemplarGrid::recognise`]). With
+    /// `noise_adaptive`, the observation noise σ̂ of the sequence is estimated
+    /// ([`noise_sigma_estimate`]), raised to at least `min_sigma_m`, and every exemplar
+    /// covariance is widened by `σ̂² I` first: the likelihood of a noisy observation `x + n`, `n ~ N(0, σ̂² I)`, under a
+    /// Gaussian state is `N(μ, Σ + σ̂² I)`. Nothing about the test data but the
+    /// sequence itself is used.
+    pub fn recognise(
+        &self,
+        seq: &[f64],
+        params: &RecogParams,
+        noise_adaptive: bool,
+        min_sigma_m: f64,
+    ) -> Result<crate::recognize::Recognition> {
+        if !noise_adaptive {
+            return self.grid.recognise(seq, params);
+        }
+        let dim = self.models.first().map_or(0, Hmm::dim);
+        let s2 = noise_sigma_estimate(seq, dim).max(min_sigma_m).powi(2);
+        let widened = self
+            .models
+            .iter()
+            .map(|m| {
+                let em = m
+                    .emissions()
+                    .iter()
+                    .map(|g| {
+                        if g.is_diagonal() {
+                            Gaussian::diagonal(
+                                g.mean().clone(),
+                                g.covariance().diagonal().add_scalar(s2),
+                            )
+                        } else {
+                            let n = g.covariance().nrows();
+                            Gaussian::new(
+                                g.mean().clone(),
+                                g.covariance() + nalgebra::DMatrix::identity(n, n) * s2,
+                            )
+                        }
+                    })
+                    .collect::<std::result::Result<Vec<_>, _>>()?;
+                m.with_emissions(em)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let (us, vs) = self.grid.axes();
+        ExemplarGrid::new(us.to_vec(), vs.to_vec(), widened)?.recognise(seq, params)
+    }
+
     /// The model of paper 03 §4.4 at table parameter `uv`.
     pub fn affine_model(&self, uv: [f64; 2]) -> Result<Hmm> {
         let (idx, w) = nearest_three(&self.points, table_xy(&self.table, uv))?;
@@ -550,8 +701,10 @@ impl Exemplars {
     }
 }
 
-/// Position of marker `m` at the stop of a movement: the sample where the marker is
-/// farthest from its position in the first sample (the hold of a reach).
+/// Position of marker `m` at the stop of a movement: the slowest sample (central
+/// differences) within the middle [`STOP_WINDOW`] of the movement, where the hold of a
+/// reach lies. (The farthest point from the start is no stop: for near targets the
+/// hand is lifted higher in transit than where it stops.)
 pub fn marker_at_stop(traj: &Trajectory, m: usize) -> Result<[f64; 3]> {
     if 3 * m + 3 > traj.dim() {
         return Err(Error::DimensionMismatch {
@@ -560,20 +713,33 @@ pub fn marker_at_stop(traj: &Trajectory, m: usize) -> Result<[f64; 3]> {
             got: traj.dim(),
         });
     }
-    let first = traj.sample(0).ok_or(Error::Empty {
-        what: "synthesized trajectory",
-    })?;
-    let start = Vector3::new(first[3 * m], first[3 * m + 1], first[3 * m + 2]);
-    let mut best = (f64::NEG_INFINITY, start);
-    for s in traj.samples() {
-        let q = Vector3::new(s[3 * m], s[3 * m + 1], s[3 * m + 2]);
-        let d = (q - start).norm();
-        if d > best.0 {
-            best = (d, q);
+    let n = traj.len();
+    if n < 3 {
+        return Err(Error::InvalidParameter {
+            name: "trajectory length",
+            value: n as f64,
+            reason: "a stop needs at least 3 samples",
+        });
+    }
+    let at = |k: usize| {
+        let s = &traj.values()[k * traj.dim()..];
+        Vector3::new(s[3 * m], s[3 * m + 1], s[3 * m + 2])
+    };
+    let lo = ((STOP_WINDOW[0] * (n - 1) as f64).round() as usize).max(1);
+    let hi = ((STOP_WINDOW[1] * (n - 1) as f64).round() as usize).min(n - 2);
+    let mut best = (f64::INFINITY, at(n / 2));
+    for k in lo..=hi.max(lo) {
+        let speed = (at(k + 1) - at(k - 1)).norm();
+        if speed < best.0 {
+            best = (speed, at(k));
         }
     }
     Ok(best.1.into())
 }
+
+/// Fraction of a movement (start, end) searched for its stop by [`marker_at_stop`]:
+/// the generator's hold lies at 44–56 % of a movement (±jitter).
+pub const STOP_WINDOW: [f64; 2] = [0.3, 0.7];
 
 /// Mean and sample standard deviation (cm) of a set of distances (m).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -732,14 +898,19 @@ fn recognition(
     ex: &Exemplars,
     sigma_m: f64,
     noise_seed: u64,
-    recog: &RecogParams,
+    config: &Eval2007Config,
     fingertip_marker: Option<usize>,
 ) -> Result<Recog> {
     let items: Vec<(f64, f64, [f64; 2], usize)> = (0..data.test.len())
         .into_par_iter()
         .map(|k| {
             let seq = observed(data, k, sigma_m, noise_seed);
-            let r = ex.grid.recognise(&seq, recog)?;
+            let r = ex.recognise(
+                &seq,
+                &config.recog,
+                config.noise_adaptive,
+                config.min_observation_sigma_m,
+            )?;
             let uv = [r.u, r.v];
             let rec = &data.test[k];
             let table = dist3(ex.table_point(uv), rec.table_point);
@@ -793,7 +964,7 @@ fn evaluate_row(config: &Eval2007Config, data: &ActionData, ex: &Exemplars) -> R
                 item_seed(config.noise_seed, action_index(data.action)),
                 l as u64,
             );
-            recognition(data, ex, sigma, seed, &config.recog, tip)
+            recognition(data, ex, sigma, seed, config, tip)
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(RowResult {
@@ -858,6 +1029,25 @@ fn time_loglik(data: &ActionData, config: &Eval2007Config, kind: CovarianceKind)
     time_us(10, calls, || model.log_likelihood(seq, &mut ws).map(|_| ()))
 }
 
+/// The movement type of `seq`: the index of the exemplar set (one per type) whose
+/// maximised likelihood is largest, each recognised as [`Exemplars::recognise`] does
+/// (the parameter and the type: one "full recognition").
+pub fn classify_type(types: &[Exemplars], seq: &[f64], config: &Eval2007Config) -> Result<usize> {
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, ex) in types.iter().enumerate() {
+        let r = ex.recognise(
+            seq,
+            &config.recog,
+            config.noise_adaptive,
+            config.min_observation_sigma_m,
+        )?;
+        if r.log_likelihood > best.1 {
+            best = (i, r.log_likelihood);
+        }
+    }
+    Ok(best.0)
+}
+
 /// Runs the protocol (module docs).
 pub fn run(config: &Eval2007Config) -> Result<Eval2007Output> {
     config.check()?;
@@ -887,7 +1077,7 @@ pub fn run(config: &Eval2007Config) -> Result<Eval2007Output> {
 
     // Classification and the recognition timing under the first setting's models.
     let class_setting = config.settings[0];
-    let grids: Vec<&ExemplarGrid> = trained[..data.len()].iter().map(|e| &e.grid).collect();
+    let types = &trained[..data.len()];
     let labelled: Vec<(usize, &Trajectory)> = data
         .iter()
         .enumerate()
@@ -895,11 +1085,7 @@ pub fn run(config: &Eval2007Config) -> Result<Eval2007Output> {
         .collect();
     let correct = labelled
         .par_iter()
-        .map(|(a, t)| {
-            Ok(usize::from(
-                classify(&grids, t.values(), &config.recog)?.0 == *a,
-            ))
-        })
+        .map(|(a, t)| Ok(usize::from(classify_type(types, t.values(), config)? == *a)))
         .collect::<Result<Vec<_>>>()?
         .iter()
         .sum::<usize>();
@@ -912,7 +1098,7 @@ pub fn run(config: &Eval2007Config) -> Result<Eval2007Output> {
         .collect();
     let t = Instant::now();
     for seq in &timed {
-        classify(&grids, seq.values(), &config.recog)?;
+        classify_type(types, seq.values(), config)?;
     }
     let recognise_ms = t.elapsed().as_secs_f64() * 1e3 / timed.len() as f64;
     let loglik_us_t100_n20 = time_loglik(&data[1], config, CovarianceKind::Diagonal)?;
