@@ -272,6 +272,84 @@ pub fn warped_rms(f: &Trajectory, reference: &Trajectory) -> Result<f64> {
     Ok((kept.iter().sum::<f64>() / kept.len() as f64).sqrt())
 }
 
+/// The test repetitions of one position, resampled, with their true table points and
+/// the reference movement of eq. 3.
+struct TestPosition {
+    seqs: Vec<Vec<f64>>,
+    table_points: Vec<[f64; 3]>,
+    reference: Trajectory,
+}
+
+fn test_position(recs: &[Recording], uv: [f64; 2]) -> Result<TestPosition> {
+    let reps: Vec<&Recording> = recs.iter().filter(|r| r.table_uv == uv).collect();
+    let seqs = reps
+        .iter()
+        .map(|r| resample(r, SAMPLES).map(|t| flatten(&t)))
+        .collect::<Result<Vec<_>>>()?;
+    let first = seqs.first().ok_or(Error::Empty {
+        what: "test repetitions of a position",
+    })?;
+    let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
+    let reference = reference(&refs, first.len() / SAMPLES)?;
+    Ok(TestPosition {
+        table_points: reps.iter().map(|r| r.table_point).collect(),
+        seqs,
+        reference,
+    })
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Synthesis and recognition errors of one model over the test positions.
+#[allow(clippy::too_many_arguments)]
+fn evaluate_model(
+    wilson: bool,
+    action: Action,
+    raster: usize,
+    data: &[TestPosition],
+    test_uv: &[[f64; 2]],
+    inner: &(dyn Fn(usize) -> bool + Sync),
+    synth: impl Fn([f64; 2]) -> Result<Trajectory> + Sync,
+    recognise: impl Fn(&[f64]) -> Result<[f64; 3]> + Sync,
+) -> Result<TypeResult> {
+    let per_pos: Vec<(f64, f64)> = data
+        .par_iter()
+        .zip(test_uv)
+        .map(|(p, uv)| {
+            let e_synth = warped_rms(&synth(*uv)?, &p.reference)?;
+            let mut e_recog = 0.0;
+            for (s, t) in p.seqs.iter().zip(&p.table_points) {
+                e_recog += distance(recognise(s)?, *t);
+            }
+            Ok((e_synth, e_recog / p.seqs.len() as f64))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mean_inner = |f: fn(&(f64, f64)) -> f64| {
+        let xs: Vec<f64> = per_pos
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| inner(*k))
+            .map(|(_, x)| f(x))
+            .collect();
+        if xs.is_empty() {
+            f64::NAN
+        } else {
+            xs.iter().sum::<f64>() / xs.len() as f64
+        }
+    };
+    Ok(TypeResult {
+        wilson,
+        action,
+        raster,
+        synth: per_pos.iter().map(|x| x.0).collect(),
+        recog: per_pos.iter().map(|x| x.1).collect(),
+        synth_inner: mean_inner(|x| x.0),
+        recog_inner: mean_inner(|x| x.1),
+    })
+}
+
 /// Runs the protocol.
 pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
     let start = Instant::now();
@@ -315,120 +393,68 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         let (ia, id) = (k % na, k / na);
         ia > 0 && ia + 1 < na && id > 0 && id + 1 < nd
     };
-    let mut results = Vec::new();
-    for (action, n, grid) in &grids {
-        let recs = &tests
+    // Per action and test position, once: the resampled repetitions and the reference
+    // movement of eq. 3 (shared by every model evaluated below).
+    let mut positions = Vec::new(); // (action, Vec<TestPosition>)
+    for (action, recs) in &tests {
+        let data = (0..test_uv.len())
+            .into_par_iter()
+            .map(|k| test_position(recs, test_uv[k]))
+            .collect::<Result<Vec<_>>>()?;
+        positions.push((*action, data));
+    }
+    let data_of = |action: &Action| {
+        positions
             .iter()
             .find(|(a, _)| a == action)
-            .ok_or(Error::Empty { what: "tests" })?
-            .1;
-        let per_pos: Vec<(f64, f64)> = (0..test_uv.len())
-            .into_par_iter()
-            .map(|k| {
-                let reps: Vec<&Recording> =
-                    recs.iter().filter(|r| r.table_uv == test_uv[k]).collect();
-                let seqs = reps
-                    .iter()
-                    .map(|r| resample(r, SAMPLES).map(|t| flatten(&t)))
-                    .collect::<Result<Vec<_>>>()?;
-                let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
-                let dim = seqs[0].len() / SAMPLES;
-                let reference = reference(&refs, dim)?;
-                let [u, v] = test_uv[k];
-                let synth = synthesize(&grid.model_at(u, v)?, SAMPLES, 1.0)?;
-                let e_synth = warped_rms(&synth, &reference)?;
-                let mut e_recog = 0.0;
-                for (r, s) in reps.iter().zip(&seqs) {
-                    let got = grid.recognise(s, &rp)?;
-                    let p = params.table_point(got.u.clamp(-0.2, 1.2), got.v.clamp(-0.2, 1.2));
-                    let t = r.table_point;
-                    e_recog +=
-                        ((p.x - t[0]).powi(2) + (p.y - t[1]).powi(2) + (p.z - t[2]).powi(2)).sqrt();
-                }
-                Ok((e_synth, e_recog / reps.len() as f64))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let mean_inner = |f: &dyn Fn(&(f64, f64)) -> f64| {
-            let xs: Vec<f64> = per_pos
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| inner(*k))
-                .map(|(_, x)| f(x))
-                .collect();
-            if xs.is_empty() {
-                f64::NAN
-            } else {
-                xs.iter().sum::<f64>() / xs.len() as f64
-            }
-        };
-        results.push(TypeResult {
-            wilson: false,
-            action: *action,
-            raster: *n,
-            synth: per_pos.iter().map(|x| x.0).collect(),
-            recog: per_pos.iter().map(|x| x.1).collect(),
-            synth_inner: mean_inner(&|x| x.0),
-            recog_inner: mean_inner(&|x| x.1),
-        });
+            .map(|x| x.1.as_slice())
+            .ok_or(Error::Empty { what: "tests" })
+    };
+    let table_point = |u: f64, v: f64| {
+        let p = params.table_point(u.clamp(-0.2, 1.2), v.clamp(-0.2, 1.2));
+        [p.x, p.y, p.z]
+    };
+    let mut results = Vec::new();
+    for (action, n, grid) in &grids {
+        results.push(evaluate_model(
+            false,
+            *action,
+            *n,
+            data_of(action)?,
+            &test_uv,
+            &inner,
+            |uv| synthesize(&grid.model_at(uv[0], uv[1])?, SAMPLES, 1.0),
+            |seq| grid.recognise(seq, &rp).map(|r| table_point(r.u, r.v)),
+        )?);
     }
     // Wilson & Bobick: synthesis at θ = (u, v), recognition by EM over θ.
     let wrp = WilsonRecogniseParams::unit_box(2, rp.eps)?;
     for (action, n, model) in &wilsons {
-        let recs = &tests
-            .iter()
-            .find(|(a, _)| a == action)
-            .ok_or(Error::Empty { what: "tests" })?
-            .1;
-        let per_pos: Vec<(f64, f64)> = (0..test_uv.len())
-            .into_par_iter()
-            .map(|k| {
-                let reps: Vec<&Recording> =
-                    recs.iter().filter(|r| r.table_uv == test_uv[k]).collect();
-                let seqs = reps
-                    .iter()
-                    .map(|r| resample(r, SAMPLES).map(|t| flatten(&t)))
-                    .collect::<Result<Vec<_>>>()?;
-                let refs: Vec<&[f64]> = seqs.iter().map(Vec::as_slice).collect();
-                let dim = seqs[0].len() / SAMPLES;
-                let reference = reference(&refs, dim)?;
-                let synth = synthesize(&model.model_at(&test_uv[k])?, SAMPLES, 1.0)?;
-                let e_synth = warped_rms(&synth, &reference)?;
+        results.push(evaluate_model(
+            true,
+            *action,
+            *n,
+            data_of(action)?,
+            &test_uv,
+            &inner,
+            |uv| synthesize(&model.model_at(&uv)?, SAMPLES, 1.0),
+            |seq| {
                 let mut ws = crate::hmm::Workspace::new();
-                let mut e_recog = 0.0;
-                for (r, s) in reps.iter().zip(&seqs) {
-                    let got = model.recognise(s, &wrp, &mut ws)?;
-                    let p = params
-                        .table_point(got.theta[0].clamp(-0.2, 1.2), got.theta[1].clamp(-0.2, 1.2));
-                    let t = r.table_point;
-                    e_recog +=
-                        ((p.x - t[0]).powi(2) + (p.y - t[1]).powi(2) + (p.z - t[2]).powi(2)).sqrt();
-                }
-                Ok((e_synth, e_recog / reps.len() as f64))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let mean_inner = |f: &dyn Fn(&(f64, f64)) -> f64| {
-            let xs: Vec<f64> = per_pos
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| inner(*k))
-                .map(|(_, x)| f(x))
-                .collect();
-            if xs.is_empty() {
-                f64::NAN
-            } else {
-                xs.iter().sum::<f64>() / xs.len() as f64
-            }
-        };
-        results.push(TypeResult {
-            wilson: true,
-            action: *action,
-            raster: *n,
-            synth: per_pos.iter().map(|x| x.0).collect(),
-            recog: per_pos.iter().map(|x| x.1).collect(),
-            synth_inner: mean_inner(&|x| x.0),
-            recog_inner: mean_inner(&|x| x.1),
-        });
+                model
+                    .recognise(seq, &wrp, &mut ws)
+                    .map(|r| table_point(r.theta[0], r.theta[1]))
+            },
+        )?);
     }
+    // Every test movement with the index of its true type.
+    let all_tests: Vec<(usize, &[f64])> = positions
+        .iter()
+        .flat_map(|(a, data)| {
+            let ai = Action::ALL.iter().position(|b| b == a).unwrap_or(0);
+            data.iter()
+                .flat_map(move |p| p.seqs.iter().map(move |s| (ai, s.as_slice())))
+        })
+        .collect();
     // Classification of every test movement between the two types.
     let mut class_rates = Vec::new();
     let mut recognise_ms = f64::NAN;
@@ -443,16 +469,8 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
                     .ok_or(Error::Empty { what: "grid" })
             })
             .collect::<Result<Vec<_>>>()?;
-        let all: Vec<(usize, Vec<f64>)> = tests
-            .iter()
-            .flat_map(|(a, recs)| {
-                let ai = Action::ALL.iter().position(|b| b == a).unwrap_or(0);
-                recs.iter().map(move |r| (ai, r))
-            })
-            .map(|(ai, r)| resample(r, SAMPLES).map(|t| (ai, flatten(&t))))
-            .collect::<Result<Vec<_>>>()?;
         let t0 = Instant::now();
-        let correct: usize = all
+        let correct: usize = all_tests
             .par_iter()
             .map(|(ai, s)| classify(&g, s, &rp).map(|(best, _)| usize::from(best == *ai)))
             .collect::<Result<Vec<_>>>()?
@@ -460,10 +478,10 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
             .sum();
         if n == 3 {
             // Wall time per classification with 2 threads: a throughput figure.
-            recognise_ms = 1e3 * t0.elapsed().as_secs_f64() / all.len() as f64
+            recognise_ms = 1e3 * t0.elapsed().as_secs_f64() / all_tests.len() as f64
                 * rayon::current_num_threads() as f64;
         }
-        class_rates.push((n, correct as f64 / all.len() as f64));
+        class_rates.push((n, correct as f64 / all_tests.len() as f64));
     }
     let w3: Vec<&LinearPhmm> = Action::ALL
         .iter()
@@ -476,14 +494,6 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
                     what: "Wilson model",
                 })
         })
-        .collect::<Result<Vec<_>>>()?;
-    let all_tests: Vec<(usize, Vec<f64>)> = tests
-        .iter()
-        .flat_map(|(a, recs)| {
-            let ai = Action::ALL.iter().position(|b| b == a).unwrap_or(0);
-            recs.iter().map(move |r| (ai, r))
-        })
-        .map(|(ai, r)| resample(r, SAMPLES).map(|t| (ai, flatten(&t))))
         .collect::<Result<Vec<_>>>()?;
     let wilson_correct: usize = all_tests
         .par_iter()
