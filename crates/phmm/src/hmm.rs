@@ -706,6 +706,35 @@ pub struct Workspace {
     final_mass: f64,
 }
 
+/// Visits every transition edge `ed` into hidden state `j` at every step with its
+/// expected count `ξ_t = α_t(from) · a · b_j(x_{t+1}) · β_{t+1}(j) / c_{t+1}` (scaled
+/// forward-backward already run in `ws`; `n` emission columns per step). The one place
+/// both posteriors and Baum-Welch accumulate transition statistics.
+fn expected_transitions(
+    g: &Graph,
+    ws: &Workspace,
+    t_len: usize,
+    n: usize,
+    mut visit: impl FnMut(usize, usize, f64),
+) {
+    let s = g.n_hidden;
+    for t in 0..t_len.saturating_sub(1) {
+        let a = &ws.alpha[t * s..(t + 1) * s];
+        let next = &ws.beta[(t + 1) * s..(t + 2) * s];
+        let e = &ws.e[(t + 1) * n..(t + 2) * n];
+        let inv_c = 1.0 / ws.c[t + 1];
+        for j in ws.lo[t + 1]..=ws.hi[t + 1] {
+            let v = e[g.tie[j]] * next[j] * inv_c;
+            if v == 0.0 {
+                continue;
+            }
+            for ed in g.in_start[j]..g.in_start[j + 1] {
+                visit(ed, j, a[g.in_from[ed]] * g.in_p[ed] * v);
+            }
+        }
+    }
+}
+
 fn grow<T: Clone>(v: &mut Vec<T>, n: usize, fill: T) {
     if v.len() < n {
         v.resize(n, fill);
@@ -1299,23 +1328,9 @@ impl Hmm {
                 gamma[t * n + g.tie[j]] += v;
             }
         }
-        let k = n;
-        for t in 0..t_len.saturating_sub(1) {
-            let a = &ws.alpha[t * s..(t + 1) * s];
-            let next = &ws.beta[(t + 1) * s..(t + 2) * s];
-            let e = &ws.e[(t + 1) * k..(t + 2) * k];
-            let inv_c = 1.0 / ws.c[t + 1];
-            for j in ws.lo[t + 1]..=ws.hi[t + 1] {
-                let v = e[g.tie[j]] * next[j] * inv_c;
-                if v == 0.0 {
-                    continue;
-                }
-                for ed in g.in_start[j]..g.in_start[j + 1] {
-                    let from = g.in_from[ed];
-                    counts[g.tie[from] * n + g.tie[j]] += a[from] * g.in_p[ed] * v;
-                }
-            }
-        }
+        expected_transitions(g, ws, t_len, n, |ed, j, xi| {
+            counts[g.tie[g.in_from[ed]] * n + g.tie[j]] += xi;
+        });
         Ok(Posteriors {
             log_likelihood: ll,
             n_steps: t_len,
@@ -1851,21 +1866,9 @@ impl BaumWelch {
                 }
             }
         }
-        for t in 0..t_len.saturating_sub(1) {
-            let a = &ws.alpha[t * s..(t + 1) * s];
-            let next = &ws.beta[(t + 1) * s..(t + 2) * s];
-            let e = &ws.e[(t + 1) * n..(t + 2) * n];
-            let inv_c = 1.0 / ws.c[t + 1];
-            for j in ws.lo[t + 1]..=ws.hi[t + 1] {
-                let v = e[g.tie[j]] * next[j] * inv_c;
-                if v == 0.0 {
-                    continue;
-                }
-                for ed in g.in_start[j]..g.in_start[j + 1] {
-                    st.slots[g.in_slot[ed]] += a[g.in_from[ed]] * g.in_p[ed] * v;
-                }
-            }
-        }
+        expected_transitions(g, ws, t_len, n, |ed, _, xi| {
+            st.slots[g.in_slot[ed]] += xi;
+        });
     }
 
     fn m_step(&self, hmm: &Hmm, st: &Stats) -> Result<Hmm> {
