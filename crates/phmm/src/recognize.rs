@@ -8,15 +8,20 @@
 //! the model interpolated between the four *outer* exemplars (the grid's corners),
 //! then over the grid cell that contains the first estimate — for a 3 × 3 grid the four
 //! exemplars nearest to it (paper 02), for a 3 × 2 grid the left or right cell
-//! (paper 03's recursive left/right choice). Each stage starts from the best point of a
-//! coarse 3 × 3 scan of its cell and climbs by gradient ascent (central differences,
-//! backtracking) within `[-ε, 1+ε]²` of the cell; the first iterations inflate every
-//! covariance (paper 02 §5.3: the likelihood peak can be very sharp), then the factor
-//! returns to 1. The movement type is the grid (class) with the largest maximised
-//! likelihood.
+//! (paper 03's recursive left/right choice).
+//!
+//! Each stage starts from the best point of a coarse 3 × 3 scan of its cell and climbs
+//! within `[-ε, 1+ε]²` of the cell by projected quasi-Newton ascent (BFGS on the
+//! analytic gradient of [`AffineFamily`], Armijo backtracking, coordinates at a bound
+//! whose gradient points outward held fixed). The first levels inflate every covariance
+//! (paper 02 §5.3: the likelihood peak can be very sharp) by `inflation^(1 - l/L)`,
+//! `l = 0..L`, a few iterations each; the last level climbs the true likelihood to
+//! convergence. Models that an [`AffineFamily`] cannot represent (full covariances)
+//! are interpolated explicitly and climbed on central-difference gradients. The
+//! movement type is the grid (class) with the largest maximised likelihood.
 
 use crate::error::{Error, Result};
-use crate::hmm::{Hmm, Workspace};
+use crate::hmm::{AffineFamily, Hmm, Workspace};
 use crate::interp::{bilinear_weights, interpolate};
 use oac_core::Gaussian;
 use serde::{Deserialize, Serialize};
@@ -35,11 +40,13 @@ pub struct ExemplarGrid {
 pub struct RecogParams {
     /// Allowed extrapolation beyond a cell, in cell units (`φ ∈ [-ε, 1+ε]²`).
     pub eps: f64,
-    /// Covariance inflation factor of the first iterations.
+    /// Covariance inflation factor of the coarse scan and the first level.
     pub inflation: f64,
-    /// Iterations with inflated covariances (the factor decays geometrically to 1).
+    /// Levels with inflated covariances (the factor decays geometrically to 1).
     pub inflation_iterations: usize,
-    /// Gradient-ascent iterations per stage.
+    /// Quasi-Newton iterations per inflated level.
+    pub inflated_steps: usize,
+    /// Quasi-Newton iterations of the final (uninflated) level per stage.
     pub max_iterations: usize,
     /// Stop when a step moves less than this (cell units).
     pub tolerance: f64,
@@ -51,6 +58,7 @@ impl Default for RecogParams {
             eps: 0.1,
             inflation: 4.0,
             inflation_iterations: 3,
+            inflated_steps: 3,
             max_iterations: 30,
             tolerance: 1e-4,
         }
@@ -66,7 +74,7 @@ pub struct Recognition {
     pub v: f64,
     /// `ln P(X | λ^{uv})` at the estimate (covariances not inflated).
     pub log_likelihood: f64,
-    /// Log-likelihood evaluations spent.
+    /// Likelihood evaluations spent (one with its gradient counts as one).
     pub evaluations: usize,
 }
 
@@ -187,6 +195,23 @@ impl ExemplarGrid {
         )
     }
 
+    /// The objective of one cell: the fast in-place family where it applies.
+    fn objective(&self, c: Cell) -> Objective<'_> {
+        let m = [
+            self.model(c.iu0, c.iv0),
+            self.model(c.iu1, c.iv0),
+            self.model(c.iu0, c.iv1),
+            self.model(c.iu1, c.iv1),
+        ];
+        match AffineFamily::new(&m) {
+            Ok(f) => Objective::Family(Box::new(f)),
+            Err(_) => Objective::Explicit {
+                grid: self,
+                cell: c,
+            },
+        }
+    }
+
     /// Maximises `ln P(X | λ^{uv})` over one cell (local coordinates).
     fn climb(
         &self,
@@ -196,66 +221,34 @@ impl ExemplarGrid {
         ws: &mut Workspace,
         evals: &mut usize,
     ) -> Result<(f64, f64, f64)> {
+        let mut obj = self.objective(c);
         let lo = -p.eps;
         let hi = 1.0 + p.eps;
-        let mut f = |s: f64, t: f64, infl: f64, ws: &mut Workspace| -> Result<f64> {
-            *evals += 1;
-            let m = self.cell_model(c, s.clamp(lo, hi), t.clamp(lo, hi), infl)?;
-            match m.log_likelihood(seq, ws) {
-                Ok(l) => Ok(l),
-                Err(Error::ImpossibleSequence { .. }) => Ok(f64::NEG_INFINITY),
-                Err(e) => Err(e),
-            }
-        };
         // Coarse start: the best of a 3 × 3 scan with inflated covariances.
-        let (mut s, mut t, mut best) = (0.5, 0.5, f64::NEG_INFINITY);
+        let mut x = [0.5, 0.5];
+        let mut best = f64::NEG_INFINITY;
         for a in [0.0, 0.5, 1.0] {
             for b in [0.0, 0.5, 1.0] {
-                let l = f(a, b, p.inflation, ws)?;
+                *evals += 1;
+                let l = obj.value(a, b, p.inflation, seq, ws)?;
                 if l > best {
-                    (s, t, best) = (a, b, l);
+                    (x, best) = ([a, b], l);
                 }
             }
         }
-        let mut step = 0.25;
-        for it in 0..p.max_iterations {
-            let infl = if it < p.inflation_iterations {
-                p.inflation
-                    .powf(1.0 - it as f64 / p.inflation_iterations as f64)
+        let levels = p.inflation_iterations;
+        for level in 0..=levels {
+            let (infl, iters, tol) = if level < levels {
+                let e = 1.0 - level as f64 / levels as f64;
+                (p.inflation.powf(e), p.inflated_steps, 10.0 * p.tolerance)
             } else {
-                1.0
+                (1.0, p.max_iterations, p.tolerance)
             };
-            let fc = f(s, t, infl, ws)?;
-            let h = 1e-4;
-            let gs = (f(s + h, t, infl, ws)? - f(s - h, t, infl, ws)?) / (2.0 * h);
-            let gt = (f(s, t + h, infl, ws)? - f(s, t - h, infl, ws)?) / (2.0 * h);
-            let norm = gs.hypot(gt);
-            if !(norm > 0.0) || !norm.is_finite() {
-                break;
-            }
-            // Backtracking along the normalised gradient.
-            let mut moved = false;
-            let mut a = step;
-            while a >= p.tolerance {
-                let (ns, nt) = (
-                    (s + a * gs / norm).clamp(lo, hi),
-                    (t + a * gt / norm).clamp(lo, hi),
-                );
-                if f(ns, nt, infl, ws)? > fc {
-                    let d = (ns - s).hypot(nt - t);
-                    (s, t) = (ns, nt);
-                    step = (2.0 * a).min(0.5);
-                    moved = d >= p.tolerance;
-                    break;
-                }
-                a *= 0.5;
-            }
-            if !moved && it >= p.inflation_iterations {
-                break;
-            }
+            x = ascend(&mut obj, x, infl, iters, tol, (lo, hi), seq, ws, evals)?;
         }
-        let l = f(s, t, 1.0, ws)?;
-        Ok((s, t, l))
+        *evals += 1;
+        let l = obj.value(x[0], x[1], 1.0, seq, ws)?;
+        Ok((x[0], x[1], l))
     }
 
     /// Recovers the parameter of `seq` (module docs).
@@ -306,6 +299,173 @@ impl Cell {
     fn new(iu0: usize, iv0: usize, iu1: usize, iv1: usize) -> Self {
         Cell { iu0, iv0, iu1, iv1 }
     }
+}
+
+/// `ln P(X | λ(s, t))` of one cell, impossible sequences mapping to `-∞`.
+enum Objective<'a> {
+    /// In place, with analytic gradients.
+    Family(Box<AffineFamily>),
+    /// Explicit interpolation, central-difference gradients.
+    Explicit { grid: &'a ExemplarGrid, cell: Cell },
+}
+
+fn possible(r: Result<f64>) -> Result<f64> {
+    match r {
+        Err(Error::ImpossibleSequence { .. }) => Ok(f64::NEG_INFINITY),
+        r => r,
+    }
+}
+
+impl Objective<'_> {
+    fn value(&mut self, s: f64, t: f64, infl: f64, seq: &[f64], ws: &mut Workspace) -> Result<f64> {
+        possible(match self {
+            Objective::Family(f) => f.log_likelihood(&bilinear_weights(s, t), infl, seq, ws),
+            Objective::Explicit { grid, cell } => grid
+                .cell_model(*cell, s, t, infl)
+                .and_then(|m| m.log_likelihood(seq, ws)),
+        })
+    }
+
+    /// The value and `(∂/∂s, ∂/∂t)`; a zero gradient where the value is `-∞`.
+    fn value_grad(
+        &mut self,
+        s: f64,
+        t: f64,
+        infl: f64,
+        seq: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(f64, [f64; 2])> {
+        match self {
+            Objective::Family(f) => {
+                // ∂w/∂s and ∂w/∂t of the bilinear weights.
+                let dirs = [-(1.0 - t), 1.0 - t, -t, t, -(1.0 - s), -s, 1.0 - s, s];
+                let mut g = [0.0; 2];
+                let w = bilinear_weights(s, t);
+                let v = possible(f.log_likelihood_gradient(&w, &dirs, infl, seq, ws, &mut g))?;
+                Ok((v, if v.is_finite() { g } else { [0.0; 2] }))
+            }
+            Objective::Explicit { .. } => {
+                let h = 1e-4;
+                let v = self.value(s, t, infl, seq, ws)?;
+                let gs = (self.value(s + h, t, infl, seq, ws)?
+                    - self.value(s - h, t, infl, seq, ws)?)
+                    / (2.0 * h);
+                let gt = (self.value(s, t + h, infl, seq, ws)?
+                    - self.value(s, t - h, infl, seq, ws)?)
+                    / (2.0 * h);
+                let g = [gs, gt];
+                Ok((
+                    v,
+                    if g.iter().all(|x| x.is_finite()) {
+                        g
+                    } else {
+                        [0.0; 2]
+                    },
+                ))
+            }
+        }
+    }
+}
+
+/// Projected BFGS ascent of `obj` from `x` inside the box `[lo, hi]²` (module docs):
+/// at most `iters` iterations, stopping when a step moves less than `tol`.
+#[allow(clippy::too_many_arguments)]
+fn ascend(
+    obj: &mut Objective<'_>,
+    mut x: [f64; 2],
+    infl: f64,
+    iters: usize,
+    tol: f64,
+    (lo, hi): (f64, f64),
+    seq: &[f64],
+    ws: &mut Workspace,
+    evals: &mut usize,
+) -> Result<[f64; 2]> {
+    /// Length of the first step (cell units), before curvature is known.
+    const FIRST_STEP: f64 = 0.1;
+    *evals += 1;
+    let (mut f, mut g) = obj.value_grad(x[0], x[1], infl, seq, ws)?;
+    if !f.is_finite() {
+        return Ok(x);
+    }
+    // Inverse Hessian of -f (row-major 2 × 2); `None` until the first step.
+    let mut h: Option<[f64; 4]> = None;
+    for _ in 0..iters {
+        // Coordinates at a bound with the gradient pointing outward stay there.
+        let free = [0, 1].map(|i| !((x[i] <= lo && g[i] < 0.0) || (x[i] >= hi && g[i] > 0.0)));
+        let gm = [0, 1].map(|i| if free[i] { g[i] } else { 0.0 });
+        let gnorm = gm[0].hypot(gm[1]);
+        if !(gnorm > 0.0) {
+            break;
+        }
+        let mut d = match h {
+            Some(m) => [m[0] * gm[0] + m[1] * gm[1], m[2] * gm[0] + m[3] * gm[1]],
+            None => [FIRST_STEP * gm[0] / gnorm, FIRST_STEP * gm[1] / gnorm],
+        };
+        for i in 0..2 {
+            if !free[i] {
+                d[i] = 0.0;
+            }
+        }
+        if !(d[0] * gm[0] + d[1] * gm[1] > 0.0) {
+            // Not an ascent direction: restart from the scaled gradient.
+            h = None;
+            d = [FIRST_STEP * gm[0] / gnorm, FIRST_STEP * gm[1] / gnorm];
+        }
+        // Armijo backtracking on the projected step.
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        while alpha * d[0].hypot(d[1]) >= 0.1 * tol {
+            let xn = [0, 1].map(|i| (x[i] + alpha * d[i]).clamp(lo, hi));
+            let step = [xn[0] - x[0], xn[1] - x[1]];
+            *evals += 1;
+            let (fnew, gnew) = obj.value_grad(xn[0], xn[1], infl, seq, ws)?;
+            if fnew >= f + 1e-4 * (g[0] * step[0] + g[1] * step[1]) && fnew > f - 1e-12 * f.abs() {
+                accepted = Some((xn, step, fnew, gnew));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        let Some((xn, step, fnew, gnew)) = accepted else {
+            break;
+        };
+        // BFGS update of the inverse Hessian of -f: y = ∇(-f)_new - ∇(-f)_old.
+        let y = [g[0] - gnew[0], g[1] - gnew[1]];
+        let sy = step[0] * y[0] + step[1] * y[1];
+        if sy > 1e-12 * step[0].hypot(step[1]) * y[0].hypot(y[1]) {
+            let m = h.unwrap_or_else(|| {
+                let c = sy / (y[0] * y[0] + y[1] * y[1]);
+                [c, 0.0, 0.0, c]
+            });
+            let rho = 1.0 / sy;
+            // H' = (I - ρ s yᵀ) H (I - ρ y sᵀ) + ρ s sᵀ.
+            let a = [
+                1.0 - rho * step[0] * y[0],
+                -rho * step[0] * y[1],
+                -rho * step[1] * y[0],
+                1.0 - rho * step[1] * y[1],
+            ];
+            let ah = [
+                a[0] * m[0] + a[1] * m[2],
+                a[0] * m[1] + a[1] * m[3],
+                a[2] * m[0] + a[3] * m[2],
+                a[2] * m[1] + a[3] * m[3],
+            ];
+            // (A H) Aᵀ, Aᵀ = I - ρ y sᵀ.
+            h = Some([
+                ah[0] * a[0] + ah[1] * a[1] + rho * step[0] * step[0],
+                ah[0] * a[2] + ah[1] * a[3] + rho * step[0] * step[1],
+                ah[2] * a[0] + ah[3] * a[1] + rho * step[1] * step[0],
+                ah[2] * a[2] + ah[3] * a[3] + rho * step[1] * step[1],
+            ]);
+        }
+        let moved = step[0].hypot(step[1]);
+        (x, f, g) = (xn, fnew, gnew);
+        if moved < tol {
+            break;
+        }
+    }
+    Ok(x)
 }
 
 /// Classification: the index of the grid (movement type) whose maximised likelihood is

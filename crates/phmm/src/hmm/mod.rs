@@ -62,6 +62,10 @@
 // state over the reachable range `lo..=hi`; index loops say that most plainly.
 #![allow(clippy::needless_range_loop)]
 
+mod affine;
+
+pub use affine::AffineFamily;
+
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 use oac_core::{Gaussian, Regularization};
@@ -1082,215 +1086,17 @@ impl Hmm {
 
     /// Validates `seq`, computes the reachable ranges and the emission log-densities.
     fn prepare(&self, seq: &[f64], ws: &mut Workspace) -> Result<usize> {
-        let d = self.dim();
-        let t_len = check_sequence(seq, d)?;
-        let g = &self.graph;
-        if t_len < g.min_len {
-            return Err(Error::ImpossibleSequence {
-                len: t_len,
-                reason: "shorter than the shortest path to the last state \
-                         (N steps left-right, N·d_min with durations)",
-            });
-        }
-        let (s, k) = (g.n_hidden, self.n_states());
-        ws.t_len = t_len;
-        for v in [&mut ws.lo, &mut ws.hi, &mut ws.klo, &mut ws.khi] {
-            grow(v, t_len, 0);
-        }
-        grow(&mut ws.kfirst, k, 0);
-        grow(&mut ws.klast, k, 0);
-        grow(&mut ws.loge, t_len * k, f64::NEG_INFINITY);
-        grow(&mut ws.e, t_len * k, 0.0);
-        grow(&mut ws.c, t_len, 0.0);
-        grow(&mut ws.alpha, t_len * s, 0.0);
-        grow(&mut ws.maxpred, k, 0.0);
-        grow(&mut ws.gk, k, 0.0);
-        grow(&mut ws.resid, t_len * d, 0.0);
-        grow(&mut ws.q, t_len, 0.0);
-        grow(&mut ws.r, d, 0.0);
-        let impossible = Error::ImpossibleSequence {
-            len: t_len,
-            reason: "no hidden state path of this length from the start to an end state",
-        };
-        for t in 0..t_len {
-            let rem = t_len - 1 - t;
-            let (mut lo, mut hi) = if t == 0 {
-                (g.start_lo, g.start_hi)
-            } else {
-                let (plo, phi) = (ws.lo[t - 1], ws.hi[t - 1]);
-                let (mut lo, mut hi) = (usize::MAX, 0);
-                if g.monotone && g.min_succ[plo] != usize::MAX && g.min_succ[phi] != usize::MAX {
-                    // Successor bounds are non-decreasing: the end points decide.
-                    lo = g.min_succ[plo];
-                    hi = g.max_succ[phi];
-                } else {
-                    for j in plo..=phi {
-                        if g.min_succ[j] != usize::MAX {
-                            lo = lo.min(g.min_succ[j]);
-                            hi = hi.max(g.max_succ[j]);
-                        }
-                    }
-                }
-                if lo == usize::MAX {
-                    return Err(impossible);
-                }
-                (lo, hi)
-            };
-            // Alive: an end state is reachable in exactly `rem` more steps, which needs
-            // dist_end ≤ rem ≤ max_dist_end.
-            let dead = |j: usize| g.dist_end[j] > rem || g.max_dist_end[j] < rem;
-            while lo < hi && dead(lo) {
-                lo += 1;
-            }
-            while hi > lo && dead(hi) {
-                hi -= 1;
-            }
-            if dead(lo) {
-                return Err(impossible);
-            }
-            ws.lo[t] = lo;
-            ws.hi[t] = hi;
-            // `tie` is non-decreasing by construction (identity or j / d_max).
-            ws.klo[t] = g.tie[lo];
-            ws.khi[t] = g.tie[hi];
-        }
-        ws.kfirst[..k].fill(usize::MAX);
-        ws.klast[..k].fill(0);
-        for t in 0..t_len {
-            for kk in ws.klo[t]..=ws.khi[t] {
-                ws.kfirst[kk] = ws.kfirst[kk].min(t);
-                ws.klast[kk] = ws.klast[kk].max(t);
-            }
-        }
-        for (kk, ev) in self.evals.iter().enumerate() {
-            let (t0, t1) = (ws.kfirst[kk], ws.klast[kk]);
-            if t0 <= t1 {
-                ev.eval_block(seq, t0, t1, &mut ws.resid, &mut ws.q, &mut ws.loge, k, kk);
-            }
-        }
-        Ok(t_len)
+        prepare(&self.graph, &self.evals, seq, ws)
     }
 
     /// The scaled forward pass over prepared emissions; returns `ln P(X | λ)`.
     fn forward(&self, ws: &mut Workspace) -> Result<f64> {
-        let g = &self.graph;
-        let (s, k, t_len) = (g.n_hidden, self.n_states(), ws.t_len);
-        let mut ll = 0.0;
-        let zero_mass = Error::ImpossibleSequence {
-            len: t_len,
-            reason: "zero probability (all reachable paths have zero density)",
-        };
-        for t in 0..t_len {
-            let (lo, hi, klo, khi) = (ws.lo[t], ws.hi[t], ws.klo[t], ws.khi[t]);
-            let (prev_rows, cur_rows) = ws.alpha.split_at_mut(t * s);
-            let cur = &mut cur_rows[..s];
-            cur.fill(0.0);
-            let maxpred = &mut ws.maxpred[..k];
-            maxpred[klo..=khi].fill(0.0);
-            if t == 0 {
-                for j in lo..=hi {
-                    let p = g.start_p[j];
-                    cur[j] = p;
-                    let kk = g.tie[j];
-                    maxpred[kk] = maxpred[kk].max(p);
-                }
-            } else {
-                let prev = &prev_rows[(t - 1) * s..];
-                for j in lo..=hi {
-                    let (a, b) = (g.in_start[j], g.in_start[j + 1]);
-                    let mut p = 0.0;
-                    for (&from, &pe) in g.in_from[a..b].iter().zip(&g.in_p[a..b]) {
-                        p += prev[from] * pe;
-                    }
-                    cur[j] = p;
-                    let kk = g.tie[j];
-                    maxpred[kk] = maxpred[kk].max(p);
-                }
-            }
-            let loge = &ws.loge[t * k..(t + 1) * k];
-            let mut m = f64::NEG_INFINITY;
-            for kk in klo..=khi {
-                if maxpred[kk] > 0.0 && loge[kk] > f64::NEG_INFINITY {
-                    m = m.max(loge[kk] + approx_ln(maxpred[kk]));
-                }
-            }
-            if m == f64::NEG_INFINITY {
-                return Err(zero_mass);
-            }
-            let e = &mut ws.e[t * k..(t + 1) * k];
-            for kk in klo..=khi {
-                e[kk] = if maxpred[kk] > 0.0 {
-                    (loge[kk] - m).min(700.0).exp()
-                } else {
-                    0.0
-                };
-            }
-            let mut c = 0.0;
-            for j in lo..=hi {
-                let a = cur[j] * e[g.tie[j]];
-                cur[j] = a;
-                c += a;
-            }
-            if !(c > 0.0) || !c.is_finite() {
-                return Err(zero_mass);
-            }
-            let inv = 1.0 / c;
-            for a in &mut cur[lo..=hi] {
-                *a *= inv;
-                if *a < f64::MIN_POSITIVE {
-                    *a = 0.0; // no subnormals: keeps 1/α̂ (and so β̂) finite
-                }
-            }
-            ws.c[t] = c;
-            ll += c.ln() + m;
-        }
-        let t = t_len - 1;
-        let last = &ws.alpha[t * s..(t + 1) * s];
-        let f: f64 = (ws.lo[t]..=ws.hi[t]).map(|j| last[j] * g.final_w[j]).sum();
-        if !(f > 0.0) {
-            return Err(zero_mass);
-        }
-        ws.final_mass = f;
-        ll += f.ln();
-        if !ll.is_finite() {
-            return Err(Error::NonFinite {
-                what: "log-likelihood",
-                value: ll,
-            });
-        }
-        Ok(ll)
+        forward(&self.graph, self.n_states(), ws)
     }
 
     /// The scaled backward pass (after [`Hmm::forward`]).
     fn backward(&self, ws: &mut Workspace) {
-        let g = &self.graph;
-        let (s, k, t_len) = (g.n_hidden, self.n_states(), ws.t_len);
-        grow(&mut ws.beta, t_len * s, 0.0);
-        let t = t_len - 1;
-        let last = &mut ws.beta[t * s..(t + 1) * s];
-        last.fill(0.0);
-        let inv_f = 1.0 / ws.final_mass;
-        for j in ws.lo[t]..=ws.hi[t] {
-            last[j] = g.final_w[j] * inv_f;
-        }
-        for t in (0..t_len - 1).rev() {
-            let (rows, next_rows) = ws.beta.split_at_mut((t + 1) * s);
-            let cur = &mut rows[t * s..];
-            let next = &next_rows[..s];
-            cur.fill(0.0);
-            let e = &ws.e[(t + 1) * k..(t + 2) * k];
-            let inv_c = 1.0 / ws.c[t + 1];
-            for j in ws.lo[t + 1]..=ws.hi[t + 1] {
-                let v = e[g.tie[j]] * next[j] * inv_c;
-                if v == 0.0 {
-                    continue;
-                }
-                let (a, b) = (g.in_start[j], g.in_start[j + 1]);
-                for (&from, &pe) in g.in_from[a..b].iter().zip(&g.in_p[a..b]) {
-                    cur[from] += pe * v;
-                }
-            }
-        }
+        backward(&self.graph, self.n_states(), ws)
     }
 
     /// `ln P(X | λ)` of a row-major `T × D` sequence by the scaled forward algorithm
@@ -1544,6 +1350,217 @@ impl Hmm {
         normalize(&mut init);
         a.iter_mut().for_each(normalize);
         Self::new(emissions, Transitions::full(&init, &a)?)
+    }
+}
+
+/// Validates `seq`, computes the reachable ranges and the emission log-densities of the
+/// compiled model `(g, evals)`.
+fn prepare(g: &Graph, evals: &[EmissionEval], seq: &[f64], ws: &mut Workspace) -> Result<usize> {
+    let d = evals.first().map_or(0, |e| e.mean.len());
+    let t_len = check_sequence(seq, d)?;
+    if t_len < g.min_len {
+        return Err(Error::ImpossibleSequence {
+            len: t_len,
+            reason: "shorter than the shortest path to the last state \
+                         (N steps left-right, N·d_min with durations)",
+        });
+    }
+    let (s, k) = (g.n_hidden, evals.len());
+    ws.t_len = t_len;
+    for v in [&mut ws.lo, &mut ws.hi, &mut ws.klo, &mut ws.khi] {
+        grow(v, t_len, 0);
+    }
+    grow(&mut ws.kfirst, k, 0);
+    grow(&mut ws.klast, k, 0);
+    grow(&mut ws.loge, t_len * k, f64::NEG_INFINITY);
+    grow(&mut ws.e, t_len * k, 0.0);
+    grow(&mut ws.c, t_len, 0.0);
+    grow(&mut ws.alpha, t_len * s, 0.0);
+    grow(&mut ws.maxpred, k, 0.0);
+    grow(&mut ws.gk, k, 0.0);
+    grow(&mut ws.resid, t_len * d, 0.0);
+    grow(&mut ws.q, t_len, 0.0);
+    grow(&mut ws.r, d, 0.0);
+    let impossible = Error::ImpossibleSequence {
+        len: t_len,
+        reason: "no hidden state path of this length from the start to an end state",
+    };
+    for t in 0..t_len {
+        let rem = t_len - 1 - t;
+        let (mut lo, mut hi) = if t == 0 {
+            (g.start_lo, g.start_hi)
+        } else {
+            let (plo, phi) = (ws.lo[t - 1], ws.hi[t - 1]);
+            let (mut lo, mut hi) = (usize::MAX, 0);
+            if g.monotone && g.min_succ[plo] != usize::MAX && g.min_succ[phi] != usize::MAX {
+                // Successor bounds are non-decreasing: the end points decide.
+                lo = g.min_succ[plo];
+                hi = g.max_succ[phi];
+            } else {
+                for j in plo..=phi {
+                    if g.min_succ[j] != usize::MAX {
+                        lo = lo.min(g.min_succ[j]);
+                        hi = hi.max(g.max_succ[j]);
+                    }
+                }
+            }
+            if lo == usize::MAX {
+                return Err(impossible);
+            }
+            (lo, hi)
+        };
+        // Alive: an end state is reachable in exactly `rem` more steps, which needs
+        // dist_end ≤ rem ≤ max_dist_end.
+        let dead = |j: usize| g.dist_end[j] > rem || g.max_dist_end[j] < rem;
+        while lo < hi && dead(lo) {
+            lo += 1;
+        }
+        while hi > lo && dead(hi) {
+            hi -= 1;
+        }
+        if dead(lo) {
+            return Err(impossible);
+        }
+        ws.lo[t] = lo;
+        ws.hi[t] = hi;
+        // `tie` is non-decreasing by construction (identity or j / d_max).
+        ws.klo[t] = g.tie[lo];
+        ws.khi[t] = g.tie[hi];
+    }
+    ws.kfirst[..k].fill(usize::MAX);
+    ws.klast[..k].fill(0);
+    for t in 0..t_len {
+        for kk in ws.klo[t]..=ws.khi[t] {
+            ws.kfirst[kk] = ws.kfirst[kk].min(t);
+            ws.klast[kk] = ws.klast[kk].max(t);
+        }
+    }
+    for (kk, ev) in evals.iter().enumerate() {
+        let (t0, t1) = (ws.kfirst[kk], ws.klast[kk]);
+        if t0 <= t1 {
+            ev.eval_block(seq, t0, t1, &mut ws.resid, &mut ws.q, &mut ws.loge, k, kk);
+        }
+    }
+    Ok(t_len)
+}
+
+/// The scaled forward pass over prepared emissions (`k` states); returns `ln P(X | λ)`.
+fn forward(g: &Graph, k: usize, ws: &mut Workspace) -> Result<f64> {
+    let (s, t_len) = (g.n_hidden, ws.t_len);
+    let mut ll = 0.0;
+    let zero_mass = Error::ImpossibleSequence {
+        len: t_len,
+        reason: "zero probability (all reachable paths have zero density)",
+    };
+    for t in 0..t_len {
+        let (lo, hi, klo, khi) = (ws.lo[t], ws.hi[t], ws.klo[t], ws.khi[t]);
+        let (prev_rows, cur_rows) = ws.alpha.split_at_mut(t * s);
+        let cur = &mut cur_rows[..s];
+        cur.fill(0.0);
+        let maxpred = &mut ws.maxpred[..k];
+        maxpred[klo..=khi].fill(0.0);
+        if t == 0 {
+            for j in lo..=hi {
+                let p = g.start_p[j];
+                cur[j] = p;
+                let kk = g.tie[j];
+                maxpred[kk] = maxpred[kk].max(p);
+            }
+        } else {
+            let prev = &prev_rows[(t - 1) * s..];
+            for j in lo..=hi {
+                let (a, b) = (g.in_start[j], g.in_start[j + 1]);
+                let mut p = 0.0;
+                for (&from, &pe) in g.in_from[a..b].iter().zip(&g.in_p[a..b]) {
+                    p += prev[from] * pe;
+                }
+                cur[j] = p;
+                let kk = g.tie[j];
+                maxpred[kk] = maxpred[kk].max(p);
+            }
+        }
+        let loge = &ws.loge[t * k..(t + 1) * k];
+        let mut m = f64::NEG_INFINITY;
+        for kk in klo..=khi {
+            if maxpred[kk] > 0.0 && loge[kk] > f64::NEG_INFINITY {
+                m = m.max(loge[kk] + approx_ln(maxpred[kk]));
+            }
+        }
+        if m == f64::NEG_INFINITY {
+            return Err(zero_mass);
+        }
+        let e = &mut ws.e[t * k..(t + 1) * k];
+        for kk in klo..=khi {
+            e[kk] = if maxpred[kk] > 0.0 {
+                (loge[kk] - m).min(700.0).exp()
+            } else {
+                0.0
+            };
+        }
+        let mut c = 0.0;
+        for j in lo..=hi {
+            let a = cur[j] * e[g.tie[j]];
+            cur[j] = a;
+            c += a;
+        }
+        if !(c > 0.0) || !c.is_finite() {
+            return Err(zero_mass);
+        }
+        let inv = 1.0 / c;
+        for a in &mut cur[lo..=hi] {
+            *a *= inv;
+            if *a < f64::MIN_POSITIVE {
+                *a = 0.0; // no subnormals: keeps 1/α̂ (and so β̂) finite
+            }
+        }
+        ws.c[t] = c;
+        ll += c.ln() + m;
+    }
+    let t = t_len - 1;
+    let last = &ws.alpha[t * s..(t + 1) * s];
+    let f: f64 = (ws.lo[t]..=ws.hi[t]).map(|j| last[j] * g.final_w[j]).sum();
+    if !(f > 0.0) {
+        return Err(zero_mass);
+    }
+    ws.final_mass = f;
+    ll += f.ln();
+    if !ll.is_finite() {
+        return Err(Error::NonFinite {
+            what: "log-likelihood",
+            value: ll,
+        });
+    }
+    Ok(ll)
+}
+
+/// The scaled backward pass (after [`forward`]).
+fn backward(g: &Graph, k: usize, ws: &mut Workspace) {
+    let (s, t_len) = (g.n_hidden, ws.t_len);
+    grow(&mut ws.beta, t_len * s, 0.0);
+    let t = t_len - 1;
+    let last = &mut ws.beta[t * s..(t + 1) * s];
+    last.fill(0.0);
+    let inv_f = 1.0 / ws.final_mass;
+    for j in ws.lo[t]..=ws.hi[t] {
+        last[j] = g.final_w[j] * inv_f;
+    }
+    for t in (0..t_len - 1).rev() {
+        let (rows, next_rows) = ws.beta.split_at_mut((t + 1) * s);
+        let cur = &mut rows[t * s..];
+        let next = &next_rows[..s];
+        cur.fill(0.0);
+        let e = &ws.e[(t + 1) * k..(t + 2) * k];
+        let inv_c = 1.0 / ws.c[t + 1];
+        for j in ws.lo[t + 1]..=ws.hi[t + 1] {
+            let v = e[g.tie[j]] * next[j] * inv_c;
+            if v == 0.0 {
+                continue;
+            }
+            let (a, b) = (g.in_start[j], g.in_start[j + 1]);
+            for (&from, &pe) in g.in_from[a..b].iter().zip(&g.in_p[a..b]) {
+                cur[from] += pe * v;
+            }
+        }
     }
 }
 
