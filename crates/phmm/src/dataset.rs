@@ -26,6 +26,12 @@
 //!   the finger pointing along the ray (paper 03 Tab. 4: the fingertip never touches
 //!   the table).
 //!
+//! **Hand shape.** The index and thumb tips move with the hand's posture, not rigidly
+//! with the palm: relaxed at rest, an open cup grip (aperture ≈ 9.6 cm) for grasping,
+//! the index extended and the thumb tucked for pointing; the shape forms during the
+//! first [`GeneratorParams::hand_preshape_end`] of the reach (pre-shaping, Jeannerod
+//! 1984) and relaxes over the end of the return ([`HAND_SHAPES`]).
+//!
 //! Each joint moves in joint space with a minimum-jerk profile, the elbow leading on
 //! the reach (and lagging on the return) and flexing a little extra in transit so the
 //! hand clears the table edge.
@@ -45,7 +51,7 @@ use oac_core::Trajectory;
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
-use robot_model::{IkParams, IkSolver, IkTarget, Model};
+use robot_model::{IkParams, IkSolver, IkTarget, Model, State};
 use serde::{Deserialize, Serialize};
 
 /// The body model (robot-model's `datasets/models/human_upper_body.urdf`).
@@ -96,6 +102,36 @@ const MOVING: usize = 8;
 
 /// Downward tilt of the grasping hand's approach direction below the horizontal (deg).
 const GRASP_TILT_DEG: f64 = 15.0;
+
+/// The index and thumb tip positions (m) in the right hand's frame (`r_hand`: origin at
+/// the wrist centre, fingers along −z, palm facing +y, thumb side +x) for the three hand
+/// shapes, `[index, thumb]`:
+/// - `relaxed` (arm hanging): fingers loosely curled, thumb beside the index
+///   (aperture ≈ 6.5 cm);
+/// - `grasp` (cup grip, the model's `r_index_tip` / `r_thumb_tip` markers): the index
+///   flexed 20° / 45° at its joints, the thumb opposed (aperture ≈ 9.6 cm for a cup of
+///   ≈ 8 cm);
+/// - `point`: the index straight along the hand (palm 0.110 m + finger 0.079 m), the
+///   thumb tucked over the flexed middle finger.
+pub const HAND_SHAPES: HandShapes = HandShapes {
+    relaxed: [[0.026, 0.048, -0.160], [0.060, 0.045, -0.093]],
+    grasp: [
+        [0.028272, 0.04164, -0.174981],
+        [0.085256, 0.043556, -0.097865],
+    ],
+    point: [[0.028, 0.0, -0.189], [0.012, 0.040, -0.105]],
+};
+
+/// Index and thumb tip positions of the hand shapes ([`HAND_SHAPES`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandShapes {
+    /// At rest.
+    pub relaxed: [[f64; 3]; 2],
+    /// Held while grasping.
+    pub grasp: [[f64; 3]; 2],
+    /// Held while pointing.
+    pub point: [[f64; 3]; 2],
+}
 
 /// The two movement types of the papers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -253,6 +289,12 @@ pub struct GeneratorParams {
     /// Standard deviation per coordinate of the i.i.d. Gaussian marker noise, m.
     /// Default 0.003.
     pub marker_noise_m: f64,
+    /// Fraction of the reach by which the hand has formed its shape (and of the return,
+    /// counted from its end, over which it relaxes). Default 0.7.
+    pub hand_preshape_end: f64,
+    /// Standard deviation per axis of the index and thumb tips' positions in the held
+    /// hand shape (hand frame), m. Default 0.003.
+    pub hand_shape_jitter_m: f64,
 }
 
 impl Default for GeneratorParams {
@@ -285,6 +327,8 @@ impl Default for GeneratorParams {
             point_scatter_lateral_m: 0.0122,
             orientation_jitter_rad: 0.05,
             marker_noise_m: 0.003,
+            hand_preshape_end: 0.7,
+            hand_shape_jitter_m: 0.003,
         }
     }
 }
@@ -369,6 +413,14 @@ impl GeneratorParams {
         check_spread("point_scatter_lateral_m", self.point_scatter_lateral_m, 0.1)?;
         check_spread("orientation_jitter_rad", self.orientation_jitter_rad, 0.5)?;
         check_spread("marker_noise_m", self.marker_noise_m, 1.0)?;
+        check_spread("hand_shape_jitter_m", self.hand_shape_jitter_m, 0.02)?;
+        if !(self.hand_preshape_end > 0.0 && self.hand_preshape_end <= 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "hand_preshape_end",
+                value: self.hand_preshape_end,
+                reason: "must lie in (0, 1]",
+            });
+        }
         for (name, value) in [
             ("elbow_lead", self.elbow_lead),
             ("shoulder_lag", self.shoulder_lag),
@@ -533,8 +585,11 @@ pub struct Generator {
     /// Model point indices of the recorded markers.
     marker_points: Vec<usize>,
     marker_names: Vec<String>,
-    palm_point: usize,
-    index_point: usize,
+    /// The right hand's link and the palm centre in its frame.
+    hand_link: usize,
+    palm_offset: Vector3<f64>,
+    /// Channels (marker slots) of the index and thumb tips, which follow the hand shape.
+    shape_slots: [Option<usize>; 2],
     wrist_point: usize,
     /// Right shoulder centre in the pelvis (torso) frame.
     shoulder_in_pelvis: Vector3<f64>,
@@ -584,6 +639,8 @@ struct Variation {
     via_return: [f64; MOVING],
     target_offset: Vector3<f64>,
     orientation: Vector3<f64>,
+    /// Offsets (unit σ) of the index and thumb tips in the held hand shape.
+    hand: [Vector3<f64>; 2],
 }
 
 /// A planned movement: the 8 moving coordinates through the phases.
@@ -638,6 +695,22 @@ impl Plan {
         out
     }
 
+    /// Hand-shape activation at normalised (warped) time τ: 0 relaxed, 1 the held
+    /// shape; minimum jerk over the first `end` of the reach and the last `end` of the
+    /// return.
+    fn shape_activation(&self, tau: f64, end: f64) -> f64 {
+        let [b0, b1, b2, b3] = self.var.bounds;
+        if tau < b0 || tau >= b3 {
+            0.0
+        } else if tau < b1 {
+            min_jerk(((tau - b0) / (b1 - b0) / end).min(1.0))
+        } else if tau < b2 {
+            1.0
+        } else {
+            min_jerk(((b3 - tau) / (b3 - b2) / end).min(1.0))
+        }
+    }
+
     /// The moving coordinates at normalised (warped) time τ.
     fn at(&self, tau: f64) -> [f64; MOVING] {
         let [b0, b1, b2, b3] = self.var.bounds;
@@ -682,8 +755,20 @@ impl Generator {
             .iter()
             .map(|n| model.point_index(n))
             .collect::<std::result::Result<Vec<_>, _>>()?;
-        let palm_point = model.point_index("r_palm")?;
-        let index_point = model.point_index("r_index_tip")?;
+        let palm = model.point_index("r_palm")?;
+        let hand_link = model.link_index("r_hand")?;
+        let palm_offset = model
+            .points()
+            .get(palm)
+            .filter(|p| p.link == hand_link)
+            .map(|p| p.offset)
+            .ok_or(Error::InvalidParameter {
+                name: "r_palm",
+                value: 0.0,
+                reason: "the palm point must be attached to r_hand",
+            })?;
+        let shape_slots =
+            ["r_index_tip", "r_thumb_tip"].map(|n| names.iter().position(|m| *m == n));
         let head_point = model.point_index("head")?;
         let shoulder_point = model.point_index("r_shoulder")?;
         // Neutral pose with the pelvis at the world origin: offsets in the pelvis frame.
@@ -708,8 +793,9 @@ impl Generator {
             left_dofs,
             marker_points,
             marker_names: names.iter().map(|s| (*s).to_owned()).collect(),
-            palm_point,
-            index_point,
+            hand_link,
+            palm_offset,
+            shape_slots,
             wrist_point,
         };
         // The base pose must be a valid configuration (limits): check once.
@@ -820,17 +906,27 @@ impl Generator {
         let pt = model.points().get(point).ok_or(Error::Empty {
             what: "model point",
         })?;
+        Self::solve_at(model, (pt.link, pt.offset), p, q0)
+    }
+
+    /// Position-only damped least-squares IK of the point `offset` of `link` at `p`.
+    fn solve_at(
+        model: &Model,
+        (link, offset): (usize, Vector3<f64>),
+        p: &Point3<f64>,
+        q0: &[f64],
+    ) -> Result<(Vec<f64>, f64)> {
         let params = IkParams {
             max_iterations: 300,
             position_tolerance: 1e-7,
             ..IkParams::default()
         };
         let mut solver = IkSolver::new(model, params)?;
-        let sol = solver.solve(model, &IkTarget::position(pt.link, pt.offset, *p), q0)?;
+        let sol = solver.solve(model, &IkTarget::position(link, offset, *p), q0)?;
         Ok((sol.q, sol.position_error))
     }
 
-    /// Solves the right arm so that model point `effector_point` is at `p` with the
+    /// Solves the right arm so that the effector (a link and a point in its frame) is at `p` with the
     /// wrist centre on the line through `p` along `-dir` (the hand points along `dir`):
     /// (1) shoulder and elbow put the wrist centre at `p − L·dir` (`L`: wrist-to-effector
     /// distance), (2) the two wrist joints turn the hand onto `p`, (3) if the wrist hit
@@ -838,7 +934,7 @@ impl Generator {
     /// moving coordinates and the remaining position error (m).
     fn solve_reach(
         &self,
-        effector_point: usize,
+        effector: (usize, Vector3<f64>),
         p: &Point3<f64>,
         dir: &Vector3<f64>,
         psi: f64,
@@ -853,7 +949,7 @@ impl Generator {
         for (k, &d) in idx.iter().enumerate() {
             q0[d] = IK_START[k];
         }
-        let length = self.wrist_to(effector_point)?;
+        let length = self.wrist_to(effector)?;
         let wrist_target = p - dir * length;
         let (q_arm, _) = Self::solve_point(&arm, self.wrist_point, &wrist_target, &q0)?;
         // Wrist joints only, the arm held.
@@ -866,13 +962,13 @@ impl Generator {
         let mut w0 = vec![0.0; hand.dof()];
         w0[wrist_idx[0]] = q_arm[idx[4]];
         w0[wrist_idx[1]] = q_arm[idx[5]];
-        let (q_wrist, wrist_err) = Self::solve_point(&hand, effector_point, p, &w0)?;
+        let (q_wrist, wrist_err) = Self::solve_at(&hand, effector, p, &w0)?;
         let mut q = q_arm;
         q[idx[4]] = q_wrist[wrist_idx[0]];
         q[idx[5]] = q_wrist[wrist_idx[1]];
 
         let (q, err) = if wrist_err > 1e-6 {
-            Self::solve_point(&arm, effector_point, p, &q)?
+            Self::solve_at(&arm, effector, p, &q)?
         } else {
             (q, wrist_err)
         };
@@ -885,14 +981,22 @@ impl Generator {
         Ok((out, err))
     }
 
-    /// Distance from the wrist centre to model point `point` (on the hand), m.
-    fn wrist_to(&self, point: usize) -> Result<f64> {
+    /// Distance from the wrist centre to the point `offset` of `link` (on the hand), m.
+    fn wrist_to(&self, (link, offset): (usize, Vector3<f64>)) -> Result<f64> {
         let mut state = self.model.new_state();
         self.model
             .forward(&self.model.neutral_configuration(), &mut state)?;
         let a = self.model.point_position(&state, self.wrist_point)?;
-        let b = self.model.point_position(&state, point)?;
+        let b = Self::at_link(&state, link, &offset)?;
         Ok((b - a).norm())
+    }
+
+    /// World position of the point `offset` of `link` in `state`.
+    fn at_link(state: &State, link: usize, offset: &Vector3<f64>) -> Result<Point3<f64>> {
+        let pose = state
+            .link_pose(link)
+            .ok_or(Error::Empty { what: "link pose" })?;
+        Ok(pose * Point3::from(*offset))
     }
 
     fn draw_variation<R: Rng + ?Sized>(&self, rng: &mut R) -> Variation {
@@ -938,6 +1042,11 @@ impl Generator {
         let via_return = via(rng);
         let target_offset = Vector3::new(gauss(rng), gauss(rng), gauss(rng));
         let orientation = Vector3::new(gauss(rng), gauss(rng), gauss(rng));
+        // Drawn last, so the other draws do not depend on it.
+        let hand = [
+            Vector3::new(gauss(rng), gauss(rng), gauss(rng)),
+            Vector3::new(gauss(rng), gauss(rng), gauss(rng)),
+        ];
         Variation {
             duration_s,
             bounds,
@@ -948,6 +1057,7 @@ impl Generator {
             via_return,
             target_offset,
             orientation,
+            hand,
         }
     }
 
@@ -977,6 +1087,13 @@ impl Generator {
         let var = self.draw_variation(&mut rng);
         let table = self.table_point(uv[0], uv[1]);
 
+        // The held hand shape (index and thumb tips in the hand frame).
+        let shape = match action {
+            Action::Grasping => HAND_SHAPES.grasp,
+            Action::Pointing => HAND_SHAPES.point,
+        };
+        let held = [0, 1].map(|m| Vector3::from(shape[m]) + var.hand[m] * p.hand_shape_jitter_m);
+        let relaxed = HAND_SHAPES.relaxed.map(Vector3::from);
         // Reach target and hand orientation.
         let (effector, nominal, target, finger_dir) = match action {
             Action::Grasping => {
@@ -992,7 +1109,7 @@ impl Generator {
                     .unwrap_or(Vector3::x());
                 let tilt: f64 = GRASP_TILT_DEG.to_radians();
                 let dir = h * tilt.cos() - Vector3::z() * tilt.sin();
-                (self.palm_point, g, target, dir)
+                ((self.hand_link, self.palm_offset), g, target, dir)
             }
             Action::Pointing => {
                 let to_eye =
@@ -1014,7 +1131,7 @@ impl Generator {
                     + to_eye * (p.point_scatter_along_m * o.x)
                     + e1 * (p.point_scatter_lateral_m * o.y)
                     + e2 * (p.point_scatter_lateral_m * o.z);
-                (self.index_point, nominal, target, -to_eye)
+                ((self.hand_link, held[0]), nominal, target, -to_eye)
             }
         };
         let dir = UnitQuaternion::from_scaled_axis(var.orientation * p.orientation_jitter_rad)
@@ -1063,8 +1180,15 @@ impl Generator {
             let mut q = self.full_configuration(&m);
             self.model.clamp(&mut q);
             self.model.forward(&q, &mut state)?;
-            for &pt in &self.marker_points {
-                let x = self.model.point_position(&state, pt)?;
+            let a = plan.shape_activation(plan.warp(t), p.hand_preshape_end);
+            for (slot, &pt) in self.marker_points.iter().enumerate() {
+                let x = match self.shape_slots.iter().position(|s| *s == Some(slot)) {
+                    Some(m) => {
+                        let offset = relaxed[m] + (held[m] - relaxed[m]) * a;
+                        Self::at_link(&state, self.hand_link, &offset)?
+                    }
+                    None => self.model.point_position(&state, pt)?,
+                };
                 for c in 0..3 {
                     values.push(x[c] + p.marker_noise_m * gauss(&mut noise_rng));
                 }
@@ -1074,7 +1198,7 @@ impl Generator {
         let mut q = self.full_configuration(&plan.target);
         self.model.clamp(&mut q);
         self.model.forward(&q, &mut state)?;
-        let stop = self.model.point_position(&state, effector)?;
+        let stop = Self::at_link(&state, effector.0, &effector.1)?;
         let duration = span / p.rate_hz;
         // Hold interval in clock time: invert the monotone warp by bisection.
         let clock = |tau: f64| {
