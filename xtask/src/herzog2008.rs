@@ -84,6 +84,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "Wilson & Bobick, 3 × 3".into(),
         Table::cell(&metric(wr, Some(95.0), "%", Better::Higher, 0.0), 1),
     ]);
+    metrics.insert(
+        "floor_sigma_mm".into(),
+        metric(1e3 * out.floor_sigma_m, None, "mm", Better::Lower, 1e-6),
+    );
     for (name, value, unit) in [
         ("recognise_ms", out.recognise_ms, "ms"),
         ("eval_s", out.eval_s, "s"),
@@ -175,6 +179,21 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "Data: synthetic seated pointing/grasping motion capture (phmm::dataset, docs/herzog-pointing-grasping.md), calibrated to paper 03's intrinsic errors; the papers' own recordings are not available, so the comparison is with their reported figures on our data.".into(),
         "Models: 20-state left-right HMMs with stays of 4-6 steps and diagonal covariances; the reference of each test position is an 80-state HMM of its 4 test repetitions, re-synthesized (eq. 3).".into(),
         "Wilson & Bobick: the linear PHMM (state means linear in θ = (u, v)), trained by EM with known θ from a global Baum-Welch model, θ recovered by EM within [-ε, 1+ε]² from a 3 × 3 grid of starts (phmm::wilson).".into(),
+        format!(
+            "Emission σ floor {:.0} mm (both PHMMs), chosen on the training data alone (phmm::eval2008::select_floor: 2 × 2 PHMMs of the training corners recognise the training movements at the five other training positions); validation recognition error / classification per candidate: {}.",
+            1e3 * out.floor_sigma_m,
+            out.floor_scores
+                .iter()
+                .map(|c| format!(
+                    "{:.0} mm: {:.2} cm / {:.1} %",
+                    1e3 * c.sigma_m,
+                    100.0 * c.error_m,
+                    100.0 * c.class_rate
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        "Recognition: two stages (outer corners, then the cell of the estimate) of projected BFGS on the analytic gradient (phmm::hmm::AffineFamily), covariances inflated ×4 → 1 over the first levels.".into(),
     ];
     if ctx.quick {
         notes.push(format!(

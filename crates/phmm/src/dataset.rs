@@ -863,10 +863,26 @@ impl Generator {
         let want = d0 - softplus(d0 - r_c, 0.04);
         let dist = |theta: f64| (self.shoulder_at(psi, theta) - p).norm();
         let max_lean = 0.7;
-        if dist(max_lean) >= want {
-            return (psi, max_lean);
+        // The shoulder turns about the hips, so its distance to `p` is unimodal in the
+        // lean: find the closest lean (golden section), then the smallest lean before it
+        // that reaches `want` (bisection on the decreasing part). Without such a lean,
+        // the closest one: the largest for far targets, upright for targets close in
+        // front of the chest, where leaning only moves the shoulder away.
+        let (mut a, mut b) = (0.0, max_lean);
+        let r = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..60 {
+            let (c, d) = (b - r * (b - a), a + r * (b - a));
+            if dist(c) <= dist(d) {
+                b = d;
+            } else {
+                a = c;
+            }
         }
-        let (mut lo, mut hi) = (0.0, max_lean);
+        let closest = 0.5 * (a + b);
+        if dist(closest) >= want {
+            return (psi, closest);
+        }
+        let (mut lo, mut hi) = (0.0, closest);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
             if dist(mid) > want {

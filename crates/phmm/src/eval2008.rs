@@ -41,8 +41,15 @@ pub const STATES: usize = 20;
 pub const DURATIONS: (usize, usize) = (4, 6);
 /// States of the reference model of the 4 test repetitions (paper 02: 80).
 pub const REFERENCE_STATES: usize = 80;
-/// Variance floor of the emissions (m²): (3 mm)², the order of the marker noise.
+/// Variance floor of the reference models (m²): (3 mm)², the order of the marker noise.
 pub const VARIANCE_FLOOR: f64 = 9e-6;
+
+/// Candidate standard-deviation floors (m) of the PHMMs' emissions. The one used is
+/// chosen on the training data alone ([`select_floor`]): the smallest is the marker
+/// noise; larger floors make the likelihood tolerate small systematic misfits (the
+/// interpolation error between exemplars) instead of letting markers with mm-level
+/// variances dominate it.
+pub const FLOOR_CANDIDATES_M: [f64; 4] = [0.003, 0.005, 0.01, 0.02];
 
 /// Seeds of the protocol's data (training and test differ).
 pub const SEED_TRAIN: u64 = 20_080_201;
@@ -116,6 +123,10 @@ pub struct Eval2008Output {
     pub loglik_surface: Vec<f64>,
     /// Mean time of one recognition (both types, 3 × 3), ms.
     pub recognise_ms: f64,
+    /// The emission standard-deviation floor chosen on the training data (m).
+    pub floor_sigma_m: f64,
+    /// Every floor candidate's validation score ([`select_floor`]).
+    pub floor_scores: Vec<FloorScore>,
     /// Wall time (s).
     pub eval_s: f64,
     /// Settings.
@@ -127,7 +138,7 @@ fn flatten(t: &Trajectory) -> Vec<f64> {
 }
 
 /// Trains the exemplar grid of one type on `n × n` raster recordings.
-fn train_grid(recs: &[Recording], n: usize, uvs: &[[f64; 2]]) -> Result<ExemplarGrid> {
+fn train_grid(recs: &[&Recording], n: usize, uvs: &[[f64; 2]], floor: f64) -> Result<ExemplarGrid> {
     let seqs: Vec<(usize, Vec<f64>)> = recs
         .iter()
         .filter_map(|r| {
@@ -157,13 +168,13 @@ fn train_grid(recs: &[Recording], n: usize, uvs: &[[f64; 2]]) -> Result<Exemplar
         DURATIONS.0,
         DURATIONS.1,
         CovarianceKind::Diagonal,
-        VARIANCE_FLOOR,
+        floor,
     )?;
     let params = SyncParams {
         global: BaumWelch {
             max_iterations: 30,
             covariance: CovarianceKind::Diagonal,
-            variance_floor: VARIANCE_FLOOR,
+            variance_floor: floor,
             ..BaumWelch::default()
         },
         extra_iterations: 0,
@@ -175,9 +186,10 @@ fn train_grid(recs: &[Recording], n: usize, uvs: &[[f64; 2]]) -> Result<Exemplar
 
 /// Trains Wilson & Bobick's linear PHMM on the raster recordings with known
 /// parameters `θ = (u, v)`, from a global Baum-Welch model of the same form.
-fn train_wilson(recs: &[Recording], uvs: &[[f64; 2]]) -> Result<LinearPhmm> {
+fn train_wilson(recs: &[&Recording], uvs: &[[f64; 2]], floor: f64) -> Result<LinearPhmm> {
     let chosen: Vec<(&Recording, Vec<f64>)> = recs
         .iter()
+        .copied()
         .filter(|r| {
             uvs.iter().any(|uv| {
                 (uv[0] - r.table_uv[0]).abs() < 1e-9 && (uv[1] - r.table_uv[1]).abs() < 1e-9
@@ -200,19 +212,19 @@ fn train_wilson(recs: &[Recording], uvs: &[[f64; 2]]) -> Result<LinearPhmm> {
         DURATIONS.0,
         DURATIONS.1,
         CovarianceKind::Diagonal,
-        VARIANCE_FLOOR,
+        floor,
     )?;
     BaumWelch {
         max_iterations: 30,
         covariance: CovarianceKind::Diagonal,
-        variance_floor: VARIANCE_FLOOR,
+        variance_floor: floor,
         ..BaumWelch::default()
     }
     .fit(&mut init, &seqs)?;
     let settings = WilsonParams {
         max_iterations: 30,
         covariance: CovarianceKind::Diagonal,
-        variance_floor: VARIANCE_FLOOR,
+        variance_floor: floor,
         ..WilsonParams::default()
     };
     Ok(LinearPhmm::train(&init, &seqs, &thetas, &settings)?.0)
@@ -350,6 +362,98 @@ fn evaluate_model(
     })
 }
 
+/// One candidate of [`select_floor`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FloorScore {
+    /// Standard-deviation floor (m).
+    pub sigma_m: f64,
+    /// Mean validation recognition error (m).
+    pub error_m: f64,
+    /// Validation classification rate.
+    pub class_rate: f64,
+}
+
+/// The floor of [`FLOOR_CANDIDATES_M`] chosen on the training recordings alone, by
+/// how well an interpolated model explains movements it was not trained on: per
+/// movement type, 2 × 2 PHMMs trained on the four corner positions of the training
+/// raster recognise the training repetitions at its five other positions (edge
+/// midpoints and centre; both types, as in the classification). The floor with the
+/// smallest mean recognition error under the movements' own type wins (ties go to the
+/// smaller floor). Returns the floor (m²) and every candidate's score.
+pub fn select_floor(
+    train: &[(Action, Vec<Recording>)],
+    uvs: &[[f64; 2]],
+    table: &GeneratorParams,
+) -> Result<(f64, Vec<FloorScore>)> {
+    let corner = |uv: &[f64; 2]| (uv[0] == 0.0 || uv[0] == 1.0) && (uv[1] == 0.0 || uv[1] == 1.0);
+    let corners: Vec<[f64; 2]> = uvs.iter().filter(|uv| corner(uv)).copied().collect();
+    if corners.len() != 4 || corners.len() == uvs.len() {
+        return Err(Error::InvalidParameter {
+            name: "training raster",
+            value: uvs.len() as f64,
+            reason: "the floor selection needs the four corners and positions between them",
+        });
+    }
+    fn part(recs: &[Recording], held: bool) -> Vec<&Recording> {
+        let corner =
+            |uv: &[f64; 2]| (uv[0] == 0.0 || uv[0] == 1.0) && (uv[1] == 0.0 || uv[1] == 1.0);
+        recs.iter()
+            .filter(|r| corner(&r.table_uv) != held)
+            .collect()
+    }
+    let mut scores = Vec::new();
+    for &sigma in &FLOOR_CANDIDATES_M {
+        let floor = sigma * sigma;
+        let grids = train
+            .iter()
+            .map(|(_, recs)| train_grid(&part(recs, false), 2, &corners, floor))
+            .collect::<Result<Vec<_>>>()?;
+        let refs: Vec<&ExemplarGrid> = grids.iter().collect();
+        let rp = RecogParams::default();
+        let cases: Vec<(usize, &Recording)> = train
+            .iter()
+            .enumerate()
+            .flat_map(|(ai, (_, recs))| part(recs, true).into_iter().map(move |r| (ai, r)))
+            .collect();
+        let out = cases
+            .par_iter()
+            .map(|(ai, r)| {
+                let seq = flatten(&resample(r, SAMPLES)?);
+                let (best, recs) = classify(&refs, &seq, &rp)?;
+                let own = recs[*ai];
+                let p = table.table_point(own.u.clamp(-0.2, 1.2), own.v.clamp(-0.2, 1.2));
+                let err = distance([p.x, p.y, p.z], r.table_point);
+                Ok((err, usize::from(best == *ai)))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let n = out.len().max(1) as f64;
+        let err = out.iter().map(|x| x.0).sum::<f64>() / n;
+        let rate = out.iter().map(|x| x.1).sum::<usize>() as f64 / n;
+        scores.push(FloorScore {
+            sigma_m: sigma,
+            error_m: err,
+            class_rate: rate,
+        });
+    }
+    let best = scores
+        .iter()
+        .fold((f64::NAN, f64::INFINITY), |(bs, be), c| {
+            if c.error_m < be - 1e-12 {
+                (c.sigma_m, c.error_m)
+            } else {
+                (bs, be)
+            }
+        })
+        .0;
+    if !best.is_finite() {
+        return Err(Error::NonFinite {
+            what: "floor selection error",
+            value: best,
+        });
+    }
+    Ok((best * best, scores))
+}
+
 /// Runs the protocol.
 pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
     let start = Instant::now();
@@ -366,17 +470,27 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
     let mut grids = Vec::new(); // (action, raster, grid)
     let mut wilsons = Vec::new(); // (action, raster, linear PHMM)
     let mut tests = Vec::new(); // (action, recordings)
-    for (ai, action) in Action::ALL.iter().enumerate() {
-        let train = generator.record_many(
-            *action,
-            &train_uv,
-            config.train_repetitions,
-            SEED_TRAIN + ai as u64,
-        )?;
+    let train_sets = Action::ALL
+        .iter()
+        .enumerate()
+        .map(|(ai, action)| {
+            generator
+                .record_many(
+                    *action,
+                    &train_uv,
+                    config.train_repetitions,
+                    SEED_TRAIN + ai as u64,
+                )
+                .map(|r| (*action, r))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let (floor, floor_scores) = select_floor(&train_sets, &train_uv, &params)?;
+    for (ai, (action, train)) in train_sets.iter().enumerate() {
+        let train: Vec<&Recording> = train.iter().collect();
         for n in [2usize, 3] {
             let uvs = if n == 2 { &corner_uv } else { &train_uv };
-            grids.push((*action, n, train_grid(&train, n, uvs)?));
-            wilsons.push((*action, n, train_wilson(&train, uvs)?));
+            grids.push((*action, n, train_grid(&train, n, uvs, floor)?));
+            wilsons.push((*action, n, train_wilson(&train, uvs, floor)?));
         }
         tests.push((
             *action,
@@ -534,6 +648,8 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         test_raster: config.test_raster,
         loglik_surface,
         recognise_ms,
+        floor_sigma_m: floor.sqrt(),
+        floor_scores,
         eval_s: start.elapsed().as_secs_f64(),
         config: config.clone(),
     })
