@@ -21,6 +21,104 @@ fn metric(value: f64, paper: Option<f64>, unit: &str, better: Better, tol: f64) 
     }
 }
 
+/// `cargo xtask gen pointing`: the recordings of both protocols as MCAP
+/// (`pointing.mcap`, one `/markers` stream per recording, markers named as in the
+/// model) and `index.json` (per recording: protocol, split, action, table parameter and
+/// point, stop positions, hold interval, topic). Paper 02: the 3 × 3 training raster
+/// × 10 repetitions and the 7 × 5 test raster × 4 repetitions at 60 Hz (the seeds of
+/// `phmm::eval2008`); paper 03: its 6 exemplar positions × 9 repetitions and 10 random
+/// test positions × 4 repetitions at 25 Hz (exactly what `phmm::eval2007` records).
+pub fn generate_pointing(dir: &std::path::Path, _seed: u64) -> Result<serde_json::Value> {
+    use nalgebra::Point3;
+    use oac_core::{McapWriter, MarkerSet};
+    use phmm::dataset::{raster, Action, Generator, GeneratorParams, Recording};
+    let p02 = GeneratorParams::herzog2008();
+    let g02 = Generator::new(p02.clone())?;
+    let c03 = phmm::eval2007::Eval2007Config::new(false);
+    let g03 = Generator::new(GeneratorParams::herzog2007())?;
+    // (protocol, split, repetitions, recordings per action)
+    let mut sets: Vec<(&str, &str, usize, Vec<Vec<Recording>>)> = Vec::new();
+    for (split, uvs, reps, seed) in [
+        ("train", raster(3, 3)?, 10, phmm::eval2008::SEED_TRAIN),
+        ("test", raster(7, 5)?, 4, phmm::eval2008::SEED_TEST),
+    ] {
+        let recs = Action::ALL
+            .iter()
+            .enumerate()
+            .map(|(ai, a)| g02.record_many(*a, &uvs, reps, seed + ai as u64))
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        sets.push(("herzog2008", split, reps, recs));
+    }
+    let data03 = Action::ALL
+        .iter()
+        .map(|a| phmm::eval2007::generate(&c03, &g03, *a))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    sets.push((
+        "herzog2007",
+        "train",
+        c03.train_repetitions,
+        data03.iter().map(|d| d.train.clone()).collect(),
+    ));
+    sets.push((
+        "herzog2007",
+        "test",
+        c03.test_repetitions,
+        data03.iter().map(|d| d.test.clone()).collect(),
+    ));
+    let mut w = McapWriter::create(dir.join("pointing.mcap"))?;
+    let mut index = Vec::new();
+    let mut count = 0usize;
+    for (protocol, split, reps, per_action) in &sets {
+        for (action, recs) in Action::ALL.iter().zip(per_action) {
+            for (k, r) in recs.iter().enumerate() {
+                let mut set = MarkerSet::new(r.marker_names.clone())?;
+                let n = r.marker_names.len();
+                for (t, frame) in r
+                    .markers
+                    .times()
+                    .iter()
+                    .zip(r.markers.values().chunks_exact(3 * n))
+                {
+                    let pts: Vec<Option<Point3<f64>>> = frame
+                        .chunks_exact(3)
+                        .map(|c| Some(Point3::new(c[0], c[1], c[2])))
+                        .collect();
+                    set.push_frame(*t, &pts)?;
+                }
+                let topic = format!("/{protocol}/{split}/{}/{k:03}/markers", action.name());
+                w.write_markers(&topic, &set)?;
+                index.push(serde_json::json!({
+                    "protocol": protocol,
+                    "split": split,
+                    "action": action.name(),
+                    "repetition": k % reps,
+                    "table_uv": r.table_uv,
+                    "table_point": r.table_point,
+                    "stop_position": r.stop_position,
+                    "fingertip_stop": r.fingertip_stop,
+                    "hold_s": r.hold_s,
+                    "rate_hz": r.rate_hz,
+                    "topic": topic,
+                }));
+                count += 1;
+            }
+        }
+    }
+    w.finish()?;
+    std::fs::write(
+        dir.join("index.json"),
+        serde_json::to_string_pretty(&index)? + "\n",
+    )?;
+    Ok(serde_json::json!({
+        "generator_herzog2008": p02,
+        "generator_herzog2007": GeneratorParams::herzog2007(),
+        "protocol_herzog2007": c03,
+        "recordings": count,
+        "model": "datasets/models/human_upper_body.urdf",
+        "docs": "docs/herzog-pointing-grasping.md",
+    }))
+}
+
 /// Runs the evaluation and builds the report.
 pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let config = Eval2008Config::new(ctx.quick);

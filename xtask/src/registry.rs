@@ -152,7 +152,7 @@ pub const DATASETS: &[Dataset] = &[
         description: "pointing and grasping arm movements parameterised by table positions (papers 02, 03)",
         issue: 5,
         version: 1,
-        generate: None,
+        generate: Some(crate::herzog2008::generate_pointing),
     },
     Dataset {
         name: "primitives",
