@@ -155,6 +155,10 @@ fn repetition2(u: f64, v: f64, rng: &mut impl rand::Rng) -> Vec<f64> {
 }
 
 fn grid(n: usize) -> phmm::recognize::ExemplarGrid {
+    grid_with(n, CovarianceKind::Full)
+}
+
+fn grid_with(n: usize, kind: CovarianceKind) -> phmm::recognize::ExemplarGrid {
     let mut rng = rng_from_seed(9);
     let coords: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
     let mut owned = Vec::new();
@@ -172,12 +176,11 @@ fn grid(n: usize) -> phmm::recognize::ExemplarGrid {
         .map(|g| g.iter().map(Vec::as_slice).collect())
         .collect();
     let all: Vec<&[f64]> = groups.iter().flatten().copied().collect();
-    let init =
-        Hmm::left_right_with_durations_from_segments(&all, 3, 10, 3, 7, CovarianceKind::Full, 1e-6)
-            .unwrap();
+    let init = Hmm::left_right_with_durations_from_segments(&all, 3, 10, 3, 7, kind, 1e-6).unwrap();
     let params = SyncParams {
         global: BaumWelch {
             max_iterations: 20,
+            covariance: kind,
             ..BaumWelch::default()
         },
         extra_iterations: 0,
@@ -223,6 +226,51 @@ fn recognition_recovers_the_parameter_of_a_new_movement() {
         ..RecogParams::default()
     };
     assert!(g.recognise(&x, &bad).is_err());
+}
+
+/// The quasi-Newton recognition (analytic gradients of diagonal models) reaches the
+/// maximum of a brute-force scan of the likelihood over the grid, and recovers the
+/// parameter.
+#[test]
+fn recognition_reaches_the_brute_force_maximum() {
+    use phmm::hmm::Workspace;
+    use phmm::recognize::RecogParams;
+    let mut rng = rng_from_seed(78);
+    let mut ws = Workspace::new();
+    for n in [2, 3] {
+        let g = grid_with(n, CovarianceKind::Diagonal);
+        for &(u, v) in &[(0.2, 0.7), (0.6, 0.35), (0.9, 0.9)] {
+            let x = repetition2(u, v, &mut rng);
+            let r = g.recognise(&x, &RecogParams::default()).unwrap();
+            let mut best = f64::NEG_INFINITY;
+            for iv in 0..=40 {
+                for iu in 0..=40 {
+                    let m = g.model_at(iu as f64 / 40.0, iv as f64 / 40.0).unwrap();
+                    if let Ok(l) = m.log_likelihood(&x, &mut ws) {
+                        best = best.max(l);
+                    }
+                }
+            }
+            assert!(
+                r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
+                "{n}x{n} ({u}, {v}): recognised ln P {} below the scan's {best}",
+                r.log_likelihood
+            );
+            assert!(
+                (r.u - u).hypot(r.v - v) < 0.08,
+                "({u}, {v}) -> ({}, {})",
+                r.u,
+                r.v
+            );
+            // The reported likelihood is the model's at the estimate.
+            let at = g
+                .model_at(r.u, r.v)
+                .unwrap()
+                .log_likelihood(&x, &mut ws)
+                .unwrap();
+            assert!((at - r.log_likelihood).abs() < 1e-6 * at.abs().max(1.0));
+        }
+    }
 }
 
 #[test]
