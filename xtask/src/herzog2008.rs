@@ -30,7 +30,7 @@ fn metric(value: f64, paper: Option<f64>, unit: &str, better: Better, tol: f64) 
 /// test positions × 4 repetitions at 25 Hz (exactly what `phmm::eval2007` records).
 pub fn generate_pointing(dir: &std::path::Path, _seed: u64) -> Result<serde_json::Value> {
     use nalgebra::Point3;
-    use oac_core::{McapWriter, MarkerSet};
+    use oac_core::{MarkerSet, McapWriter};
     use phmm::dataset::{raster, Action, Generator, GeneratorParams, Recording};
     let p02 = GeneratorParams::herzog2008();
     let g02 = Generator::new(p02.clone())?;

@@ -570,8 +570,10 @@ impl Recording {
 /// from the upright right shoulder `s`, and θ is the smallest lean that brings the
 /// shoulder to the "comfortable" distance `d = d₀ − softplus(d₀ − r_c)` from `w`
 /// (`d₀`: distance from the upright, turned shoulder; `r_c` = 0.85 × the
-/// shoulder–wrist length; softplus width 4 cm), at most 0.7 rad. `d` is smooth in `w`,
-/// so is the whole posture. The arm's 6 joints then solve the target by IK (see
+/// shoulder–wrist length; softplus width 4 cm), at most 0.7 rad — searched before the
+/// lean that brings the shoulder closest to `w`, which is taken when no lean reaches
+/// `d` (upright for targets close in front of the chest). `d` is smooth in `w`, so is
+/// the whole posture. The arm's 6 joints then solve the target by IK (see
 /// `solve_reach`: wrist centre by shoulder and elbow, effector by the wrist joints,
 /// position polish by all six), always from the same start configuration.
 #[derive(Debug, Clone)]
