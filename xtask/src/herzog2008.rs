@@ -253,26 +253,35 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         }
     }
     let grid: Vec<f64> = (0..21).map(|i| i as f64 / 20.0).collect();
-    let finite_min = out
-        .loglik_surface
-        .iter()
-        .copied()
-        .filter(|x| x.is_finite())
-        .fold(f64::INFINITY, f64::min);
-    heatmaps.push(HeatMap {
-        name: "fig11-loglik".into(),
-        title: "Fig. 11 — log-likelihood over (u, v) for a pointing movement at (0.5, 0.5)".into(),
-        x_label: "u".into(),
-        y_label: "v".into(),
-        xs: grid.clone(),
-        ys: grid,
-        values: out
-            .loglik_surface
+    for (name, who, surface) in [
+        ("fig11-loglik", "exemplar PHMM", &out.loglik_surface),
+        (
+            "fig11-loglik-wilson",
+            "Wilson & Bobick",
+            &out.loglik_surface_wilson,
+        ),
+    ] {
+        let finite_min = surface
             .iter()
-            .map(|x| if x.is_finite() { *x } else { finite_min })
-            .collect(),
-        value_label: "log-likelihood".into(),
-    });
+            .copied()
+            .filter(|x| x.is_finite())
+            .fold(f64::INFINITY, f64::min);
+        heatmaps.push(HeatMap {
+            name: name.into(),
+            title: format!(
+                "Fig. 11 — log-likelihood over (u, v) for a pointing movement at (0.5, 0.5), {who} 3 × 3"
+            ),
+            x_label: "u".into(),
+            y_label: "v".into(),
+            xs: grid.clone(),
+            ys: grid.clone(),
+            values: surface
+                .iter()
+                .map(|x| if x.is_finite() { *x } else { finite_min })
+                .collect(),
+            value_label: "log-likelihood".into(),
+        });
+    }
     let mut notes = vec![
         "Data: synthetic seated pointing/grasping motion capture (phmm::dataset, docs/herzog-pointing-grasping.md), calibrated to paper 03's intrinsic errors; the papers' own recordings are not available, so the comparison is with their reported figures on our data.".into(),
         "Models: 20-state left-right HMMs with stays of 4-6 steps and diagonal covariances; the reference of each test position is an 80-state HMM of its 4 test repetitions, re-synthesized (eq. 3).".into(),

@@ -121,6 +121,8 @@ pub struct Eval2008Output {
     /// Fig. 11: log-likelihood over a 21 × 21 `(u, v)` grid of the 3 × 3 pointing PHMM
     /// for a test pointing movement at (0.5, 0.5), row-major over v × u.
     pub loglik_surface: Vec<f64>,
+    /// The same surface under Wilson & Bobick's 3 × 3-trained linear PHMM.
+    pub loglik_surface_wilson: Vec<f64>,
     /// Mean time of one recognition (both types, 3 × 3), ms.
     pub recognise_ms: f64,
     /// The emission standard-deviation floor chosen on the training data (m).
@@ -632,12 +634,24 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         .ok_or(Error::Empty { what: "grid" })?;
     let probe = generator.record(Action::Pointing, [0.5, 0.5], SEED_TEST + 99)?;
     let seq = flatten(&resample(&probe, SAMPLES)?);
+    let wilson3 = wilsons
+        .iter()
+        .find(|(a, n, _)| *a == Action::Pointing && *n == 3)
+        .map(|x| &x.2)
+        .ok_or(Error::Empty {
+            what: "Wilson model",
+        })?;
     let mut ws = crate::hmm::Workspace::new();
     let mut loglik_surface = Vec::with_capacity(441);
+    let mut loglik_surface_wilson = Vec::with_capacity(441);
     for iv in 0..21 {
         for iu in 0..21 {
-            let m = pointing3.model_at(iu as f64 / 20.0, iv as f64 / 20.0)?;
+            let (u, v) = (iu as f64 / 20.0, iv as f64 / 20.0);
+            let m = pointing3.model_at(u, v)?;
             loglik_surface.push(m.log_likelihood(&seq, &mut ws).unwrap_or(f64::NEG_INFINITY));
+            let w = wilson3.model_at(&[u, v])?;
+            loglik_surface_wilson
+                .push(w.log_likelihood(&seq, &mut ws).unwrap_or(f64::NEG_INFINITY));
         }
     }
     Ok(Eval2008Output {
@@ -647,6 +661,7 @@ pub fn run(config: &Eval2008Config) -> Result<Eval2008Output> {
         test_uv,
         test_raster: config.test_raster,
         loglik_surface,
+        loglik_surface_wilson,
         recognise_ms,
         floor_sigma_m: floor.sqrt(),
         floor_scores,

@@ -16,7 +16,8 @@
 //! whose gradient points outward held fixed). The first levels inflate every covariance
 //! (paper 02 §5.3: the likelihood peak can be very sharp) by `inflation^(1 - l/L)`,
 //! `l = 0..L`, a few iterations each; the last level climbs the true likelihood to
-//! convergence. Models that an [`AffineFamily`] cannot represent (full covariances)
+//! convergence (the outer stage of a grid with more cells only to 100× the tolerance:
+//! it just picks the cell). Models that an [`AffineFamily`] cannot represent (full covariances)
 //! are interpolated explicitly and climbed on central-difference gradients. The
 //! movement type is the grid (class) with the largest maximised likelihood.
 
@@ -213,11 +214,13 @@ impl ExemplarGrid {
     }
 
     /// Maximises `ln P(X | λ^{uv})` over one cell (local coordinates).
+    /// `tol` is the final level's step tolerance.
     fn climb(
         &self,
         c: Cell,
         seq: &[f64],
         p: &RecogParams,
+        tol: f64,
         ws: &mut Workspace,
         evals: &mut usize,
     ) -> Result<(f64, f64, f64)> {
@@ -242,7 +245,7 @@ impl ExemplarGrid {
                 let e = 1.0 - level as f64 / levels as f64;
                 (p.inflation.powf(e), p.inflated_steps, 10.0 * p.tolerance)
             } else {
-                (1.0, p.max_iterations, p.tolerance)
+                (1.0, p.max_iterations, tol)
             };
             x = ascend(&mut obj, x, infl, iters, tol, (lo, hi), seq, ws, evals)?;
         }
@@ -268,12 +271,20 @@ impl ExemplarGrid {
         let mut evals = 0;
         let (nu, nv) = (self.us.len(), self.vs.len());
         let outer = Cell::new(0, 0, nu - 1, nv - 1);
-        let (s, t, mut l) = self.climb(outer, seq, params, &mut ws, &mut evals)?;
+        let refine = nu > 2 || nv > 2;
+        // The outer stage only has to pick the cell when a refinement follows.
+        let outer_tol = if refine {
+            (100.0 * params.tolerance).min(0.01)
+        } else {
+            params.tolerance
+        };
+        let (s, t, mut l) = self.climb(outer, seq, params, outer_tol, &mut ws, &mut evals)?;
         let (mut u, mut v) = self.global(outer, s, t);
-        if nu > 2 || nv > 2 {
+        if refine {
             let (iu, iv) = self.cell_of(u, v);
             let cell = Cell::new(iu, iv, iu + 1, iv + 1);
-            let (s2, t2, l2) = self.climb(cell, seq, params, &mut ws, &mut evals)?;
+            let (s2, t2, l2) =
+                self.climb(cell, seq, params, params.tolerance, &mut ws, &mut evals)?;
             (u, v) = self.global(cell, s2, t2);
             l = l2;
         }

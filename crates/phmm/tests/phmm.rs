@@ -273,6 +273,25 @@ fn recognition_reaches_the_brute_force_maximum() {
     }
 }
 
+/// A movement synthesized at a known parameter is recognised at that parameter.
+#[test]
+fn recognition_recovers_the_parameter_of_a_synthesized_movement() {
+    use phmm::recognize::RecogParams;
+    for kind in [CovarianceKind::Diagonal, CovarianceKind::Full] {
+        let g = grid_with(3, kind);
+        for &(u, v) in &[(0.25, 0.8), (0.6, 0.4), (0.1, 0.1)] {
+            let x = synthesize(&g.model_at(u, v).unwrap(), T, 1.0).unwrap();
+            let r = g.recognise(x.values(), &RecogParams::default()).unwrap();
+            assert!(
+                (r.u - u).hypot(r.v - v) < 0.05,
+                "{kind:?}: synthesized at ({u}, {v}), recognised at ({}, {})",
+                r.u,
+                r.v
+            );
+        }
+    }
+}
+
 #[test]
 fn warped_rms_of_eq3_is_invariant_to_timing_and_sees_offsets() {
     use oac_core::Trajectory;

@@ -28,8 +28,8 @@
 //! (with or without durations) — the form the exemplar PHMMs of both papers use.
 
 use super::{
-    backward, build_graph, expected_transitions, forward, prepare, EmissionEval, FastFactor, Graph,
-    Hmm, Transitions, Workspace, LN_2PI,
+    backward_visit, build_graph, forward, prepare, EmissionEval, FastFactor, Graph, Hmm,
+    Transitions, Workspace, LN_2PI,
 };
 use crate::error::{Error, Result};
 use crate::interp::SPD_FLOOR_FRACTION;
@@ -526,8 +526,16 @@ impl AffineFamily {
         let (n, d) = (self.n, self.d);
         prepare(g, &self.evals, seq, ws)?;
         let ll = forward(g, n, ws)?;
-        backward(g, n, ws);
+        // Transition part during the backward pass: Σ_edges ξₑ ∂ ln aₑ.
         gradient.fill(0.0);
+        let n_slots = g.n_slots;
+        let dlnp = &self.dlnp;
+        backward_visit(g, n, ws, |ed, xi| {
+            let slot = g.in_slot[ed];
+            for (p, gp) in gradient.iter_mut().enumerate() {
+                *gp += xi * dlnp[p * n_slots + slot];
+            }
+        });
         let s = g.n_hidden;
         let t_len = ws.t_len;
         let nd = n * d;
@@ -548,7 +556,7 @@ impl AffineFamily {
             let x = &seq[t * d..(t + 1) * d];
             for i in klo..=khi {
                 let gi = gk[i];
-                if !(gi > 1e-12) {
+                if !(gi > 1e-7) {
                     continue;
                 }
                 let mean = &self.evals[i].mean;
@@ -565,7 +573,6 @@ impl AffineFamily {
             }
             if t + 1 == t_len {
                 // End weights (the last state's exit hazard with durations).
-                let n_slots = g.n_slots;
                 for j in lo..=hi {
                     if g.tie[j] + 1 == n && 2 * j + 1 < n_slots {
                         let gj = a[j] * b[j] * inv;
@@ -576,14 +583,6 @@ impl AffineFamily {
                 }
             }
         }
-        let n_slots = g.n_slots;
-        let dlnp = &self.dlnp;
-        expected_transitions(g, ws, t_len, n, |ed, _, xi| {
-            let slot = g.in_slot[ed];
-            for (p, gp) in gradient.iter_mut().enumerate() {
-                *gp += xi * dlnp[p * n_slots + slot];
-            }
-        });
         Ok(ll)
     }
 }

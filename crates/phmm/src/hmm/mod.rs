@@ -1535,6 +1535,13 @@ fn forward(g: &Graph, k: usize, ws: &mut Workspace) -> Result<f64> {
 
 /// The scaled backward pass (after [`forward`]).
 fn backward(g: &Graph, k: usize, ws: &mut Workspace) {
+    backward_visit(g, k, ws, |_, _| {});
+}
+
+/// The scaled backward pass, visiting every edge's expected count
+/// `ξ = α̂_t(from) · a · b̂_j(x_{t+1}) · β̂_{t+1}(j) / c_{t+1}` on the way (the
+/// quantity [`expected_transitions`] visits, without a second pass over the edges).
+fn backward_visit(g: &Graph, k: usize, ws: &mut Workspace, mut visit: impl FnMut(usize, f64)) {
     let (s, t_len) = (g.n_hidden, ws.t_len);
     grow(&mut ws.beta, t_len * s, 0.0);
     let t = t_len - 1;
@@ -1548,6 +1555,7 @@ fn backward(g: &Graph, k: usize, ws: &mut Workspace) {
         let (rows, next_rows) = ws.beta.split_at_mut((t + 1) * s);
         let cur = &mut rows[t * s..];
         let next = &next_rows[..s];
+        let alpha = &ws.alpha[t * s..(t + 1) * s];
         cur.fill(0.0);
         let e = &ws.e[(t + 1) * k..(t + 2) * k];
         let inv_c = 1.0 / ws.c[t + 1];
@@ -1557,8 +1565,10 @@ fn backward(g: &Graph, k: usize, ws: &mut Workspace) {
                 continue;
             }
             let (a, b) = (g.in_start[j], g.in_start[j + 1]);
-            for (&from, &pe) in g.in_from[a..b].iter().zip(&g.in_p[a..b]) {
-                cur[from] += pe * v;
+            for (ed, (&from, &pe)) in g.in_from[a..b].iter().zip(&g.in_p[a..b]).enumerate() {
+                let pv = pe * v;
+                cur[from] += pv;
+                visit(a + ed, alpha[from] * pv);
             }
         }
     }
