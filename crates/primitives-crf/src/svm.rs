@@ -20,8 +20,11 @@
 //! move from the active set every `min(l, 1000)` iterations and reconstructs the full
 //! gradient before the final check. Kernel rows live in an LRU cache with a memory
 //! budget ([`SvmParams::cache_mb`]); each row is computed once per residency from
-//! precomputed squared norms (`‖a − b‖² = ‖a‖² + ‖b‖² − 2 a·b`), in parallel for long
-//! rows. The offset `ρ` is libsvm's: the mean of `yᵢ ∇ᵢ` over free variables, else the
+//! precomputed squared norms (`‖a − b‖² = ‖a‖² + ‖b‖² − 2 a·b`, sequential sums), in
+//! parallel for long rows, and stored by default as `f32` like libsvm's `Qfloat`
+//! (gradients and the diagonal stay `f64`), so the solver follows libsvm's path: the
+//! same iterations and the same stopping point, not merely the same optimum within
+//! tolerance; [`Precision::F64`] stores them exactly. The offset `ρ` is libsvm's: the mean of `yᵢ ∇ᵢ` over free variables, else the
 //! midpoint of the feasible interval.
 //!
 //! # Multi-class
@@ -53,6 +56,19 @@ pub struct SvmParams {
     pub cache_mb: f64,
     /// Iteration cap per binary problem; `None`: libsvm's `max(10⁷, 100 l)`.
     pub max_iterations: Option<usize>,
+    /// Storage of the kernel matrix entries.
+    pub precision: Precision,
+}
+
+/// How kernel-matrix entries `Qᵢⱼ` are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Precision {
+    /// `f32`, as libsvm's `Qfloat`: the same optimisation path as libsvm (iterations,
+    /// stopping point), half the cache memory; the KKT conditions then hold to the
+    /// tolerance plus the `f32` rounding of `Q` (≈ 10⁻⁷ relative).
+    F32,
+    /// `f64`: the dual optimum to the tolerance without that rounding.
+    F64,
 }
 
 impl Default for SvmParams {
@@ -64,6 +80,7 @@ impl Default for SvmParams {
             shrinking: true,
             cache_mb: 100.0,
             max_iterations: None,
+            precision: Precision::F32,
         }
     }
 }
@@ -153,15 +170,41 @@ impl<'a> KernelData<'a> {
             .zip(self.row(j))
             .map(|(a, b)| a * b)
             .sum();
-        (-self.gamma * (self.sq[i] + self.sq[j] - 2.0 * d).max(0.0)).exp()
+        (-self.gamma * (self.sq[i] + self.sq[j] - 2.0 * d)).exp()
+    }
+}
+
+/// The stored type of kernel-matrix entries ([`Precision`]).
+trait QValue: Copy + Default + Send + Sync {
+    fn from_f64(x: f64) -> Self;
+    fn to_f64(self) -> f64;
+}
+
+impl QValue for f32 {
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl QValue for f64 {
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    fn to_f64(self) -> f64 {
+        self
     }
 }
 
 /// LRU cache of rows of `Q` (`Qᵢⱼ = yᵢ yⱼ K(xᵢ, xⱼ)`), doubly linked by index.
-struct QCache<'a> {
+struct QCache<'a, T: QValue> {
     kd: KernelData<'a>,
     y: &'a [f64],
-    rows: Vec<Option<Vec<f64>>>,
+    /// `f32` entries, as libsvm's `Qfloat`: its optimisation path (and so its
+    /// iteration counts and stopping point) depends on the rounding.
+    rows: Vec<Option<Vec<T>>>,
     prev: Vec<usize>,
     next: Vec<usize>,
     /// Most and least recently used cached rows (`NONE` if empty).
@@ -175,10 +218,10 @@ struct QCache<'a> {
 
 const NONE: usize = usize::MAX;
 
-impl<'a> QCache<'a> {
+impl<'a, T: QValue> QCache<'a, T> {
     fn new(kd: KernelData<'a>, y: &'a [f64], cache_mb: f64) -> Self {
         let l = y.len();
-        let row_bytes = std::mem::size_of_val(y).max(1) as f64;
+        let row_bytes = (l * std::mem::size_of::<T>()).max(1) as f64;
         let capacity = ((cache_mb * 1024.0 * 1024.0 / row_bytes) as usize).clamp(2, l.max(2));
         QCache {
             kd,
@@ -238,10 +281,10 @@ impl<'a> QCache<'a> {
             Vec::new()
         };
         let l = self.y.len();
-        buf.resize(l, 0.0);
+        buf.resize(l, T::default());
         let (kd, y) = (&self.kd, self.y);
         let yi = y[i];
-        let fill = |(k, q): (usize, &mut f64)| *q = yi * y[k] * kd.k(i, k);
+        let fill = |(k, q): (usize, &mut T)| *q = T::from_f64(yi * y[k] * kd.k(i, k));
         if l >= 4096 {
             buf.par_iter_mut().enumerate().for_each(fill);
         } else {
@@ -254,7 +297,7 @@ impl<'a> QCache<'a> {
     }
 
     /// Rows `i` and `j` (both resident afterwards; the capacity is at least 2).
-    fn rows2(&mut self, i: usize, j: usize) -> (&[f64], &[f64]) {
+    fn rows2(&mut self, i: usize, j: usize) -> (&[T], &[T]) {
         self.touch(i);
         self.touch(j);
         let ri = self.rows[i].as_deref().unwrap_or(&[]);
@@ -262,7 +305,7 @@ impl<'a> QCache<'a> {
         (ri, rj)
     }
 
-    fn row(&mut self, i: usize) -> &[f64] {
+    fn row(&mut self, i: usize) -> &[T] {
         self.touch(i);
         self.rows[i].as_deref().unwrap_or(&[])
     }
@@ -305,6 +348,18 @@ pub fn solve_binary(
     params: &SvmParams,
 ) -> Result<BinarySolution> {
     params.check()?;
+    match params.precision {
+        Precision::F32 => solve::<f32>(x, dim, y, params),
+        Precision::F64 => solve::<f64>(x, dim, y, params),
+    }
+}
+
+fn solve<T: QValue>(
+    x: &[f64],
+    dim: usize,
+    y: &[f64],
+    params: &SvmParams,
+) -> Result<BinarySolution> {
     let l = check_samples(x, dim, "binary SVM samples")?;
     if y.len() != l {
         return Err(Error::DimensionMismatch {
@@ -327,7 +382,7 @@ pub fn solve_binary(
     let c = params.c;
     let kd = KernelData::new(x, dim, params.gamma);
     let qd: Vec<f64> = (0..l).map(|i| kd.k(i, i)).collect();
-    let mut q = QCache::new(kd, y, params.cache_mb);
+    let mut q: QCache<'_, T> = QCache::new(kd, y, params.cache_mb);
     let mut alpha = vec![0.0; l];
     let mut status = vec![Status::Lower; l];
     // ∇f(α) = Qα − e, and Ḡ (the part from variables at the upper bound, for shrinking).
@@ -401,7 +456,7 @@ pub fn solve_binary(
         let (old_ai, old_aj) = (alpha[i], alpha[j]);
         let (mut ai, mut aj) = (old_ai, old_aj);
         if y[i] != y[j] {
-            let mut quad = qd[i] + qd[j] + 2.0 * qi[j];
+            let mut quad = qd[i] + qd[j] + 2.0 * qi[j].to_f64();
             if quad <= 0.0 {
                 quad = TAU;
             }
@@ -428,7 +483,7 @@ pub fn solve_binary(
                 ai = c + diff;
             }
         } else {
-            let mut quad = qd[i] + qd[j] - 2.0 * qi[j];
+            let mut quad = qd[i] + qd[j] - 2.0 * qi[j].to_f64();
             if quad <= 0.0 {
                 quad = TAU;
             }
@@ -459,7 +514,7 @@ pub fn solve_binary(
         alpha[j] = aj;
         let (dai, daj) = (ai - old_ai, aj - old_aj);
         for &k in &active {
-            g[k] += qi[k] * dai + qj[k] * daj;
+            g[k] += qi[k].to_f64() * dai + qj[k].to_f64() * daj;
         }
         let (si, sj) = (status[i], status[j]);
         status[i] = set_status(ai);
@@ -471,7 +526,7 @@ pub fn solve_binary(
                 let row = q.row(idx);
                 let sgn = if up(now) { c } else { -c };
                 for (gb, &qk) in g_bar.iter_mut().zip(row) {
-                    *gb += sgn * qk;
+                    *gb += sgn * qk.to_f64();
                 }
             }
         }
@@ -541,14 +596,14 @@ fn kkt_gap(g: &[f64], status: &[Status], y: &[f64]) -> f64 {
 
 /// libsvm's second-order working-set selection over the active set; `None` when the
 /// maximal violation is below `eps`.
-fn select_working_set(
+fn select_working_set<T: QValue>(
     active: &[usize],
     g: &[f64],
     status: &[Status],
     y: &[f64],
     qd: &[f64],
     eps: f64,
-    q: &mut QCache<'_>,
+    q: &mut QCache<'_, T>,
 ) -> Option<(usize, usize)> {
     let mut gmax = f64::NEG_INFINITY;
     let mut gmax_idx = NONE;
@@ -579,7 +634,7 @@ fn select_working_set(
                     gmax2 = g[j];
                 }
                 if grad_diff > 0.0 {
-                    let quad = qd[i] + qd[j] - 2.0 * y[i] * qi[j];
+                    let quad = qd[i] + qd[j] - 2.0 * y[i] * qi[j].to_f64();
                     let obj_diff = -(grad_diff * grad_diff) / if quad > 0.0 { quad } else { TAU };
                     if obj_diff <= obj_diff_min {
                         gmin_idx = j;
@@ -593,7 +648,7 @@ fn select_working_set(
                 gmax2 = -g[j];
             }
             if grad_diff > 0.0 {
-                let quad = qd[i] + qd[j] + 2.0 * y[i] * qi[j];
+                let quad = qd[i] + qd[j] + 2.0 * y[i] * qi[j].to_f64();
                 let obj_diff = -(grad_diff * grad_diff) / if quad > 0.0 { quad } else { TAU };
                 if obj_diff <= obj_diff_min {
                     gmin_idx = j;
@@ -609,13 +664,13 @@ fn select_working_set(
 }
 
 /// Recomputes `∇ᵢ` of the inactive variables: `Ḡᵢ − 1 + Σ_{free j} Qᵢⱼ αⱼ`.
-fn reconstruct_gradient(
+fn reconstruct_gradient<T: QValue>(
     active: &[usize],
     g: &mut [f64],
     g_bar: &[f64],
     alpha: &[f64],
     status: &[Status],
-    q: &mut QCache<'_>,
+    q: &mut QCache<'_, T>,
 ) {
     let l = g.len();
     if active.len() == l {
@@ -637,7 +692,7 @@ fn reconstruct_gradient(
             for t in 0..l {
                 if !is_active[t] {
                     // Q is symmetric: Q_tj = Q_jt.
-                    g[t] += aj * row[t];
+                    g[t] += aj * row[t].to_f64();
                 }
             }
         }
@@ -646,7 +701,7 @@ fn reconstruct_gradient(
 
 /// libsvm's shrinking: drops bounded variables whose gradient says they stay bounded.
 #[allow(clippy::too_many_arguments)]
-fn shrink(
+fn shrink<T: QValue>(
     active: &mut Vec<usize>,
     unshrink: &mut bool,
     g: &mut [f64],
@@ -655,7 +710,7 @@ fn shrink(
     status: &[Status],
     y: &[f64],
     eps: f64,
-    q: &mut QCache<'_>,
+    q: &mut QCache<'_, T>,
 ) {
     let (mut gmax1, mut gmax2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     for &t in active.iter() {

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used)]
 
 use oac_core::rng_from_seed;
-use primitives_crf::svm::{grid_search, solve_binary, Svm, SvmParams, SvmWorkspace};
+use primitives_crf::svm::{grid_search, solve_binary, Precision, Svm, SvmParams, SvmWorkspace};
 use primitives_crf::Error;
 use rand::RngExt;
 use rand_distr::{Distribution, Normal};
@@ -39,6 +39,7 @@ fn two_points_have_the_closed_form_solution() {
         c: 100.0,
         gamma,
         tol: 1e-10,
+        precision: Precision::F64,
         ..SvmParams::default()
     };
     let s = solve_binary(&x, 2, &[1.0, -1.0], &params).unwrap();
@@ -103,6 +104,7 @@ fn smo_reaches_the_dual_optimum_with_and_without_shrinking() {
             c,
             gamma,
             tol: 1e-5,
+            precision: Precision::F64,
             ..SvmParams::default()
         };
         let with = solve_binary(&x, 2, &y, &base).unwrap();
@@ -129,6 +131,23 @@ fn smo_reaches_the_dual_optimum_with_and_without_shrinking() {
             without.objective
         );
         assert!((with.rho - without.rho).abs() < 1e-3);
+        // libsvm's f32 kernel storage reaches the same optimum to its rounding.
+        let f32_run = solve_binary(
+            &x,
+            2,
+            &y,
+            &SvmParams {
+                precision: Precision::F32,
+                ..base.clone()
+            },
+        )
+        .unwrap();
+        assert!(
+            (f32_run.objective - with.objective).abs() <= 1e-5 * with.objective.abs().max(1.0),
+            "{} vs {}",
+            f32_run.objective,
+            with.objective
+        );
         // A bounded and a free variable exist for the overlapping blobs with small C.
         if c == 1.0 {
             assert!(with.alpha.contains(&c));
