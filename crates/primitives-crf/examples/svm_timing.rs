@@ -1,0 +1,52 @@
+//! Times SVM training on a JSON data set `{"x": [...], "y": [...]}` (12 features per
+//! row), e.g. to compare with libsvm on the same numbers.
+//!
+//! Run with `cargo run --release -p primitives-crf --example svm_timing -- FILE [C GAMMA]`.
+
+use primitives_crf::svm::{Svm, SvmParams};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args.get(1).ok_or("usage: svm_timing FILE [C GAMMA]")?;
+    let c: f64 = args.get(2).map_or(Ok(10.0), |s| s.parse())?;
+    let gamma: f64 = args.get(3).map_or(Ok(2.0), |s| s.parse())?;
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path)?)?;
+    let x: Vec<f64> = v["x"]
+        .as_array()
+        .ok_or("x")?
+        .iter()
+        .filter_map(|a| a.as_f64())
+        .collect();
+    let y: Vec<usize> = v["y"]
+        .as_array()
+        .ok_or("y")?
+        .iter()
+        .filter_map(|a| a.as_u64().map(|u| u as usize))
+        .collect();
+    let k = y.iter().max().map_or(0, |m| m + 1);
+    let params = SvmParams {
+        c,
+        gamma,
+        ..SvmParams::default()
+    };
+    let t0 = Instant::now();
+    let (svm, report) = Svm::train_with_report(&x, 12, &y, k, &params)?;
+    let dt = t0.elapsed().as_secs_f64();
+    let iters: usize = report.pairs.iter().map(|p| p.iterations).sum();
+    println!(
+        "{} samples, {k} classes: trained in {dt:.3} s ({} threads), {} support vectors, {iters} SMO iterations",
+        y.len(),
+        rayon::current_num_threads(),
+        report.n_support
+    );
+    let t0 = Instant::now();
+    let pred = svm.predict(&x)?;
+    let acc = pred.iter().zip(&y).filter(|(a, b)| a == b).count() as f64 / y.len() as f64;
+    println!(
+        "training accuracy {:.2} %, prediction {:.1} µs per sample",
+        100.0 * acc,
+        1e6 * t0.elapsed().as_secs_f64() / y.len() as f64
+    );
+    Ok(())
+}
