@@ -1,8 +1,12 @@
 #![doc = include_str!("../README.md")]
 
+pub mod crf;
+pub mod dataset;
 pub mod error;
+pub mod features;
 pub mod hmm;
 pub mod labels;
+pub mod lbfgs;
 pub mod scoring;
 pub mod svm;
 
