@@ -6,6 +6,7 @@ pub mod figure;
 pub mod gen;
 pub mod herzog2007;
 pub mod herzog2008;
+pub mod martinez2008;
 pub mod registry;
 pub mod report;
 pub mod ude2007;

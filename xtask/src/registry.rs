@@ -134,7 +134,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Martínez & Kragic, Modeling and recognition of actions through motor primitives (ICRA 2008)",
         krate: "primitives-crf",
         issue: 6,
-        eval: None,
+        eval: Some(crate::martinez2008::eval),
     },
 ];
 

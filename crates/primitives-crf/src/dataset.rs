@@ -221,6 +221,13 @@ pub struct Person {
     pub side_sign: f64,
     /// Object width this person's objects have (m).
     pub object_width_m: f64,
+    /// Grasp style: 0 from the side (thumb up), 1 from above (palm down).
+    pub grasp_top: f64,
+    /// How much the hand orientation of a side push resembles the person's grasp
+    /// (0: palm towards the push, 1: as when grasping).
+    pub push_orient: f64,
+    /// Duration of the grasp primitive at speed 1 (s).
+    pub grasp_s: f64,
 }
 
 fn gauss<R: Rng + ?Sized>(rng: &mut R) -> f64 {
@@ -248,6 +255,9 @@ impl Person {
             push_curl: rng.random::<f64>().powf(1.5),
             side_sign: if rng.random::<f64>() < 0.7 { 1.0 } else { -1.0 },
             object_width_m: u(rng, 0.05, 0.08),
+            grasp_top: rng.random::<f64>(),
+            push_orient: rng.random::<f64>().powf(1.5),
+            grasp_s: u(rng, 0.25, 0.7),
         }
     }
 }
@@ -462,12 +472,16 @@ impl Generator {
         let rest_rot = frame(-up + fwd * 0.1, -left);
         // Side grasp: fingers forward-down, thumb up, back of the hand outwards.
         let grasp_dir = (object - shoulder).normalize();
-        let grasp_rot = wrist * frame(grasp_dir - up * 0.35, -left - up * 0.2);
+        let side_grasp = frame(grasp_dir - up * 0.35, -left - up * 0.2);
+        let top_grasp = frame(grasp_dir * 0.5 - up * 0.85, up + grasp_dir * 0.3);
+        let top = (p.grasp_top + 0.1 * gauss(&mut rng)).clamp(0.0, 1.0);
+        let grasp_base = side_grasp.slerp(&top_grasp, top);
+        let grasp_rot = wrist * grasp_base;
         // Pushing forward: palm forward, fingers towards the left and down.
         let pf_rot = wrist * frame(left * 0.8 - up * 0.6 + fwd * 0.2, -fwd);
         // Pushing sideways: palm towards the push direction, fingers forward-down.
         let side = left * p.side_sign;
-        let ps_rot = wrist * frame(fwd - up * 0.5, -side);
+        let ps_rot = wrist * frame(fwd - up * 0.5, -side).slerp(&grasp_base, p.push_orient);
         // The back-of-hand sensor sits ≈ 4 cm above the palm centre (dorsal).
         let at = |palm: Point3<f64>, rot: UnitQuaternion<f64>| -> Isometry3<f64> {
             let dorsal = rot * Vector3::z();
@@ -533,7 +547,7 @@ impl Generator {
         let grasp_seg = |rng: &mut rand_chacha::ChaCha8Rng| Segment {
             primitive: Primitive::Grasp,
             to: grasped,
-            duration_s: dur(0.55, rng),
+            duration_s: dur(p.grasp_s, rng),
             via: Vector3::zeros(),
             finger_peak: None,
             pivot: None,

@@ -3,6 +3,7 @@
 pub mod crf;
 pub mod dataset;
 pub mod error;
+pub mod eval;
 pub mod features;
 pub mod hmm;
 pub mod labels;

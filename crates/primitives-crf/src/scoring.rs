@@ -8,7 +8,7 @@
 //! ```
 //!
 //! Over a test set the counts are summed first (micro average, as chunk F1 is computed
-//! by Sha & Pereira 2003, the paper's [29]).
+//! by Sha & Pereira 2003, the paper's ref. 29).
 
 use crate::error::{Error, Result};
 use oac_core::align::{needleman_wunsch_eq, NwParams};

@@ -1,0 +1,189 @@
+//! `cargo xtask eval martinez2008`: Martínez & Kragic 2008 (paper 07): the SVM's
+//! per-frame primitive accuracy, Tables II–IV (isolated actions by HMM, CRF Format 1
+//! and Format 2, leave-one-person-out) and Table V (continuous sequences, F1). The
+//! protocol lives in `primitives_crf::eval`; this module only builds the report.
+
+use crate::registry::EvalContext;
+use crate::report::{Better, Metric, Report, Table};
+use anyhow::Result;
+use primitives_crf::eval::{run, Confusion, EvalConfig};
+use std::collections::BTreeMap;
+
+/// Table II (HMM), rows g_, r_, pf, ps, m_; columns g_, r_, pf, ps, m_, unrec (%).
+const TAB2: [[f64; 6]; 5] = [
+    [63.8, 7.5, 2.5, 1.7, 19.1, 5.4],
+    [0.0, 98.7, 0.0, 0.0, 1.3, 0.0],
+    [2.1, 0.0, 94.6, 0.8, 0.8, 1.7],
+    [0.0, 1.7, 4.1, 56.3, 37.5, 0.4],
+    [0.0, 3.4, 0.0, 5.8, 90.8, 0.0],
+];
+/// Table III (CRF, Format 1).
+const TAB3: [[f64; 6]; 5] = [
+    [95.9, 0.5, 0.5, 2.2, 0.9, 0.0],
+    [0.0, 98.3, 0.4, 0.0, 1.3, 0.0],
+    [1.7, 1.7, 92.9, 3.7, 0.0, 0.0],
+    [2.1, 0.8, 5.0, 59.2, 32.9, 0.0],
+    [1.7, 1.3, 0.0, 19.5, 77.1, 0.4],
+];
+/// Table IV (CRF, Format 2).
+const TAB4: [[f64; 6]; 5] = [
+    [92.2, 1.8, 0.9, 3.2, 0.9, 0.9],
+    [0.0, 95.0, 0.4, 0.0, 2.5, 2.5],
+    [2.1, 0.0, 91.9, 3.4, 0.9, 1.7],
+    [2.5, 0.0, 3.3, 62.1, 31.3, 0.8],
+    [1.3, 0.8, 0.0, 17.5, 79.6, 0.8],
+];
+/// Table V: F1 of tests 1–4 (%).
+const TAB5: [f64; 4] = [92.6, 84.8, 92.8, 85.2];
+
+const ACTIONS: [&str; 5] = ["g", "r", "pf", "ps", "m"];
+const COLUMNS: [&str; 6] = ["g_", "r_", "pf", "ps", "m_", "unrec"];
+
+fn metric(value: f64, paper: Option<f64>, unit: &str, better: Better, tol: f64) -> Metric {
+    Metric {
+        value,
+        paper,
+        unit: unit.into(),
+        better,
+        tol,
+        check: true,
+    }
+}
+
+fn timing(value: f64) -> Metric {
+    Metric {
+        value,
+        paper: None,
+        unit: "s".into(),
+        better: Better::Lower,
+        tol: 0.0,
+        check: false,
+    }
+}
+
+fn confusion_table(caption: &str, ours: &Confusion, paper: &[[f64; 6]; 5]) -> Table {
+    let p = ours.percent();
+    let mut header = vec!["true \\ recognised".to_string()];
+    header.extend(COLUMNS.iter().map(|c| format!("{c}: paper | ours | Δ")));
+    let rows = (0..5)
+        .map(|i| {
+            let mut row = vec![COLUMNS[i].to_string()];
+            for j in 0..6 {
+                row.push(Table::cell(
+                    &metric(p[i][j], Some(paper[i][j]), "%", Better::Higher, 0.0),
+                    1,
+                ));
+            }
+            row
+        })
+        .collect();
+    Table {
+        caption: caption.into(),
+        header,
+        rows,
+    }
+}
+
+/// Runs the evaluation and builds the report.
+pub fn eval(ctx: &EvalContext) -> Result<Report> {
+    let config = EvalConfig::new(ctx.quick);
+    let out = run(&config)?;
+    let mut metrics = BTreeMap::new();
+    metrics.insert(
+        "svm_frame_accuracy".into(),
+        metric(out.svm_frame_accuracy, None, "%", Better::Higher, 1.0),
+    );
+    let mut tables = Vec::new();
+    for (name, ours, paper, caption) in [
+        ("hmm", &out.hmm, &TAB2, "Table II — HMM (Approach 2), isolated actions, leave-one-person-out, %: paper | ours | Δ"),
+        ("crf_f1", &out.crf_f1, &TAB3, "Table III — CRF, Format 1 (action labels), %: paper | ours | Δ"),
+        ("crf_f2", &out.crf_f2, &TAB4, "Table IV — CRF, Format 2 (primitive labels, post-processed), %: paper | ours | Δ"),
+    ] {
+        let p = ours.percent();
+        for (i, a) in ACTIONS.iter().enumerate() {
+            metrics.insert(
+                format!("{name}_{a}"),
+                metric(p[i][i], Some(paper[i][i]), "%", Better::Higher, 2.0),
+            );
+        }
+        let paper_mean = (0..5).map(|i| paper[i][i]).sum::<f64>() / 5.0;
+        metrics.insert(
+            format!("{name}_mean_diag"),
+            metric(ours.mean_diagonal(), Some(paper_mean), "%", Better::Higher, 1.5),
+        );
+        tables.push(confusion_table(caption, ours, paper));
+    }
+    let mut rows = Vec::new();
+    for (k, c) in out.continuous.iter().enumerate() {
+        let m = metric(c.f1, Some(TAB5[k]), "%", Better::Higher, 2.0);
+        metrics.insert(format!("tab5_test{}_f1", k + 1), m.clone());
+        rows.push(vec![
+            format!("{}", k + 1),
+            if c.with_move { "yes" } else { "no" }.into(),
+            if c.repeats { "yes" } else { "no" }.into(),
+            Table::cell(&m, 1),
+            format!(
+                "{} / {} / {} / {}",
+                c.counts.correct, c.counts.misclassified, c.counts.insertions, c.counts.deletions
+            ),
+        ]);
+    }
+    tables.push(Table {
+        caption: "Table V — CRF (Format 2) on continuous sequences, F1 %: paper | ours | Δ".into(),
+        header: vec![
+            "test".into(),
+            "with m_".into(),
+            "repeated actions".into(),
+            "F1: paper | ours | Δ".into(),
+            "correct / misclassified / inserted / deleted".into(),
+        ],
+        rows,
+    });
+    metrics.insert("svm_train_s".into(), timing(out.svm_train_s));
+    metrics.insert("crf_train_s".into(), timing(out.crf_train_s));
+    metrics.insert("eval_s".into(), timing(out.eval_s));
+    let grid = out
+        .svm_grid
+        .iter()
+        .map(|(c, g, a)| format!("C = {c}, γ = {g}: {:.1} %", 100.0 * a))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let mut notes = vec![
+        "Data: synthetic Nest-of-Birds recordings (primitives_crf::dataset, docs/martinez2008-primitives.md) of 10 simulated people × 12 conditions × 5 actions with per-frame primitive annotation; the paper's recordings are not available, so the comparison is with its reported figures on our data.".into(),
+        format!(
+            "SVM: RBF, one-against-one, libsvm's SMO (primitives_crf::svm); (C, γ) = ({}, {}) chosen by person-grouped 3-fold CV on the first fold's training people (every third frame) — {grid}. Per fold it trains on {} frames in {:.1} s (2 threads). On the same frames libsvm (scikit-learn 1.9.1) needed 11.9 s where we needed 7.1 s (C = 10, γ = 2; `cargo run --release -p primitives-crf --example svm_timing -- --paper07 FILE` writes and times them).",
+            out.svm_selected.0, out.svm_selected.1, out.svm_train_frames, out.svm_train_s
+        ),
+        "Isolated samples: every demonstration with and without its approach and retreat. HMM: composite model (Approach 2), supervised counts, emissions = the SVM's training confusion + 1 pseudo-count; no path = unrec. CRF attributes: SVM decisions at t−1, t, t+1 (one-hot) and the 12 scaled features; c2 = 1 (CRFsuite's default); Format 1 majority vote (a tie = unrec), Format 2 post-processing by ordered substitutions (primitives_crf::labels); several or no actions left = unrec unless one is the most frequent.".into(),
+        "Table V: per test a task of 10 sentences of 3–10 random actions; training 10 realisations per sentence, each from one person; 300 test realisations, every action from a random person of a second recording (own seed); consecutive actions neither withdraw nor re-approach the hand; Needleman-Wunsch (gap 1, mismatch 1) F1 over all test sequences.".into(),
+    ];
+    if ctx.quick {
+        notes.push(format!(
+            "--quick: {} people (leave-one-person-out over them), {} continuous test sequences, {} training realisations per sentence; paper columns refer to the full protocol.",
+            config.people, config.continuous_tests, config.continuous_train_per_sentence
+        ));
+    }
+    Ok(Report {
+        paper: "martinez2008".into(),
+        title: "Martínez & Kragic, Modeling and recognition of actions through motor primitives (ICRA 2008)".into(),
+        quick: ctx.quick,
+        seed: ctx.seed,
+        git_commit: ctx.git_commit.clone(),
+        protocol: serde_json::json!({
+            "config": config,
+            "seeds": {
+                "people": primitives_crf::eval::SEED_PEOPLE,
+                "data": primitives_crf::eval::SEED_DATA,
+                "test": primitives_crf::eval::SEED_TEST,
+                "tasks": primitives_crf::eval::SEED_TASKS,
+            },
+            "svm_selected": out.svm_selected,
+        }),
+        metrics,
+        tables,
+        notes,
+        wall_time_s: 0.0,
+        figures: vec![],
+        heatmaps: vec![],
+    })
+}
