@@ -228,10 +228,20 @@ pub struct Person {
     pub push_orient: f64,
     /// Duration of the grasp primitive at speed 1 (s).
     pub grasp_s: f64,
+    /// Where the sensors sit on this person (gloves and straps fit differently):
+    /// `segment_from_sensor` of the chest, back-of-hand, thumb and index sensors.
+    pub mounts: [Isometry3<f64>; 4],
 }
 
 fn gauss<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     rng.sample(StandardNormal)
+}
+
+/// A random sensor placement: σ `shift_m` per axis, σ `tilt_deg` per axis.
+fn mount<R: Rng + ?Sized>(rng: &mut R, shift_m: f64, tilt_deg: f64) -> Isometry3<f64> {
+    let t = Vector3::new(gauss(rng), gauss(rng), gauss(rng)) * shift_m;
+    let r = Vector3::new(gauss(rng), gauss(rng), gauss(rng)) * tilt_deg.to_radians();
+    Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r))
 }
 
 impl Person {
@@ -258,6 +268,12 @@ impl Person {
             grasp_top: rng.random::<f64>(),
             push_orient: rng.random::<f64>().powf(1.5),
             grasp_s: u(rng, 0.25, 0.7),
+            mounts: [
+                mount(rng, 0.01, 2.0),
+                mount(rng, 0.005, 5.0),
+                mount(rng, 0.003, 8.0),
+                mount(rng, 0.003, 8.0),
+            ],
         }
     }
 }
@@ -729,7 +745,13 @@ impl Generator {
                     lean_rot * person_rot,
                 );
                 let (index, thumb) = fingers.tips();
-                poses.extend_from_slice(&[chest, hand, hand * thumb, hand * index]);
+                let m = &self.people[person].mounts;
+                poses.extend_from_slice(&[
+                    chest * m[0],
+                    hand * m[1],
+                    hand * thumb * m[2],
+                    hand * index * m[3],
+                ]);
                 times.push(frame as f64 * dt);
                 labels.push(seg.primitive);
                 frame += 1;
