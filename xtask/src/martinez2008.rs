@@ -84,6 +84,82 @@ fn confusion_table(caption: &str, ours: &Confusion, paper: &[[f64; 6]; 5]) -> Ta
     }
 }
 
+/// `cargo xtask gen primitives`: the eval's recordings as MCAP (`primitives.mcap`: per
+/// demonstration `k`, `/demo/<k>/sensors/<name>` with the sensor's pose per frame as
+/// position (m) and unit quaternion `x y z qw qx qy qz`, and `/demo/<k>/labels` with
+/// the annotated primitive per frame) and `index.json` (person, condition, action,
+/// frames and topics per demonstration). Both recordings of the protocol: `data`
+/// (`primitives_crf::eval::SEED_DATA`) and `test` (`SEED_TEST`).
+pub fn generate_primitives(dir: &std::path::Path, _seed: u64) -> Result<serde_json::Value> {
+    use oac_core::{LabelSequence, McapWriter, Trajectory};
+    use primitives_crf::dataset::{Generator, GeneratorParams, SENSORS};
+    use primitives_crf::eval::{SEED_DATA, SEED_PEOPLE, SEED_TEST};
+    let params = GeneratorParams::default();
+    let g = Generator::new(params.clone(), SEED_PEOPLE)?;
+    let mut w = McapWriter::create(dir.join("primitives.mcap"))?;
+    let mut index = Vec::new();
+    let channels = ["x", "y", "z", "qw", "qx", "qy", "qz"];
+    for (split, seed) in [("data", SEED_DATA), ("test", SEED_TEST)] {
+        for (k, d) in g.dataset(seed)?.iter().enumerate() {
+            let rec = &d.recording;
+            let times = rec.times_s().to_vec();
+            let mut topics = Vec::new();
+            for (s, name) in SENSORS.iter().enumerate() {
+                let mut values = Vec::with_capacity(times.len() * 7);
+                for t in 0..rec.len() {
+                    let pose = rec
+                        .world_from_sensor(t, s)
+                        .ok_or_else(|| anyhow::anyhow!("missing pose"))?;
+                    let q = pose.rotation.quaternion();
+                    values.extend([
+                        pose.translation.x,
+                        pose.translation.y,
+                        pose.translation.z,
+                        q.w,
+                        q.i,
+                        q.j,
+                        q.k,
+                    ]);
+                }
+                let topic = format!("/{split}/{k:03}/sensors/{name}");
+                w.write_trajectory(
+                    &topic,
+                    &Trajectory::new(times.clone(), 7, values)?,
+                    Some(&channels),
+                )?;
+                topics.push(topic);
+            }
+            let labels = LabelSequence::new(
+                times.clone(),
+                d.primitives.iter().map(|p| p.name().to_owned()).collect(),
+            )?;
+            let label_topic = format!("/{split}/{k:03}/labels");
+            w.write_labels(&label_topic, &labels)?;
+            index.push(serde_json::json!({
+                "split": split,
+                "person": d.person,
+                "condition": d.condition,
+                "action": d.action.label(),
+                "frames": rec.len(),
+                "sensor_topics": topics,
+                "label_topic": label_topic,
+            }));
+        }
+    }
+    w.finish()?;
+    std::fs::write(
+        dir.join("index.json"),
+        serde_json::to_string_pretty(&index)? + "\n",
+    )?;
+    Ok(serde_json::json!({
+        "generator": params,
+        "people": g.people(),
+        "seeds": {"people": SEED_PEOPLE, "data": SEED_DATA, "test": SEED_TEST},
+        "demonstrations": index.len(),
+        "docs": "docs/martinez2008-primitives.md",
+    }))
+}
+
 /// Runs the evaluation and builds the report.
 pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let config = EvalConfig::new(ctx.quick);

@@ -159,7 +159,7 @@ pub const DATASETS: &[Dataset] = &[
         description: "magnetic hand-sensor sequences of manipulation actions with primitive labels (paper 07)",
         issue: 6,
         version: 1,
-        generate: None,
+        generate: Some(crate::martinez2008::generate_primitives),
     },
     Dataset {
         name: "hand-contours",
