@@ -231,7 +231,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             out.svm_selected.0, out.svm_selected.1, out.svm_train_frames, out.svm_train_s
         ),
         "Isolated samples: every demonstration with and without its approach and retreat. HMM: composite model (Approach 2), supervised counts, emissions = the SVM's training confusion + 1 pseudo-count; no path = unrec. CRF attributes: SVM decisions at t−1, t, t+1 (one-hot) and the 12 scaled features; c2 = 1 (CRFsuite's default); Format 1 majority vote (a tie = unrec), Format 2 post-processing by ordered substitutions (primitives_crf::labels); several or no actions left = unrec unless one is the most frequent.".into(),
-        "Table V: per test a task of 10 sentences of 3–10 random actions; training 10 realisations per sentence, each from one person; 300 test realisations, every action from a random person of a second recording (own seed); consecutive actions neither withdraw nor re-approach the hand; Needleman-Wunsch (gap 1, mismatch 1) F1 over all test sequences.".into(),
+        "Table V: per test a task of 10 sentences of 3–10 random actions; training 10 realisations per sentence, all from one person (another per test), the SVM from the isolated data of all people; 300 test realisations, every action from a random person of a second recording (own seed); consecutive actions neither withdraw nor re-approach the hand; Needleman-Wunsch (gap 1, mismatch 1) F1 over all test sequences.".into(),
     ];
     if ctx.quick {
         notes.push(format!(

@@ -26,9 +26,10 @@
 //!
 //! **Continuous recognition (Table V).** Per test, a task of 10 sentences of 3–10
 //! random actions (with or without `m_`, with or without an action repeated right after
-//! itself). Training: 10 realisations of every sentence, each from one random person's
-//! demonstrations; test: 300 realisations, every action from a random person of the
-//! test recording. A realisation concatenates the actions' feature sequences, the hand
+//! itself). Training: 10 realisations of every sentence, all from one person's
+//! demonstrations (a different person per test: "we assume training with one person but
+//! test with several"); test: 300 realisations, every action from a random person of
+//! the test recording. A realisation concatenates the actions' feature sequences, the hand
 //! not withdrawn and brought back in between (the retreat of an action and the approach
 //! of the next are left out, §IV-B). The SVM is trained on all of the data recording;
 //! the CRF (Format 2) on the training realisations; outputs are post-processed into
@@ -546,7 +547,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
         let mut train = Vec::new();
         for (si, sentence) in sentences.iter().enumerate() {
             for r in 0..config.continuous_train_per_sentence {
-                let person = (si * 7 + r * 3 + k) % config.people;
+                let person = k % config.people;
                 let mut rng2 = item_rng(SEED_TASKS + 1000 + k as u64, (si * 100 + r) as u64);
                 let mut pick = |a: Action| -> Stored<'_> {
                     let c = rng2.random_range(0..12);
