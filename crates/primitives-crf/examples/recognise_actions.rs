@@ -7,7 +7,7 @@
 
 use primitives_crf::crf::{Crf, CrfSettings, Sequence};
 use primitives_crf::dataset::{Generator, GeneratorParams};
-use primitives_crf::eval::{attributes, N_ATTRIBUTES};
+use primitives_crf::eval::CrfAttributes;
 use primitives_crf::features::{Preprocessor, Scaler};
 use primitives_crf::labels::{collapse_runs, primitives_to_actions, Primitive};
 use primitives_crf::svm::{Svm, SvmParams};
@@ -45,20 +45,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seqs = Vec::new();
     for &k in &train {
         let f = scaler.transform(&feats[k])?;
-        let items = attributes(&f, &svm.predict(f.as_slice())?)?;
+        let items = CrfAttributes::PAPER.items(&f, &svm.predict(f.as_slice())?)?;
         seqs.push(Sequence::labelled(
             items,
             data[k].primitives.iter().map(|p| p.index()).collect(),
         ));
     }
-    let (crf, report) = Crf::train(&seqs, 7, N_ATTRIBUTES, &CrfSettings::default())?;
+    let (crf, report) = Crf::train(
+        &seqs,
+        7,
+        CrfAttributes::PAPER.n_attributes(),
+        &CrfSettings::default(),
+    )?;
     println!("CRF trained in {} L-BFGS iterations", report.iterations);
     // The held-out person's first demonstrations.
     for d in data.iter().filter(|d| d.person == 3).take(10) {
         let k = data.iter().position(|e| std::ptr::eq(e, d)).unwrap_or(0);
         let f = scaler.transform(&feats[k])?;
         let labels: Vec<Primitive> = crf
-            .decode(&attributes(&f, &svm.predict(f.as_slice())?)?)?
+            .decode(&CrfAttributes::PAPER.items(&f, &svm.predict(f.as_slice())?)?)?
             .into_iter()
             .map(Primitive::from_index)
             .collect::<Result<_, _>>()?;

@@ -21,8 +21,10 @@
 //!   `unrec`, as the paper counts ambiguous outputs); CRF Format 2: per-frame primitive
 //!   labels, post-processed into actions ([`crate::labels::primitives_to_actions`]);
 //!   the most frequent resulting action (none or a tie → `unrec`);
-//! - CRF attributes at frame `t`: the SVM decision at `t − 1`, `t`, `t + 1` (one-hot)
-//!   and the 12 scaled features at `t`; L2 `c2` = 1 (CRFsuite's default).
+//! - CRF observations: the SVM's primitive decisions ("the output is a sequence of
+//!   primitives that we use to feed a HMM and a CRF", §IV), one-hot at `t − 2 ..= t + 2`
+//!   ([`CrfAttributes::PAPER`]; raw features optional); L2 `c2` = 1 (CRFsuite's
+//!   default).
 //!
 //! **Continuous recognition (Table V).** Per test, a task of 10 sentences of 3–10
 //! random actions (with or without `m_`, with or without an action repeated right after
@@ -56,8 +58,6 @@ pub const SEED_DATA: u64 = 20_080_702;
 pub const SEED_TEST: u64 = 20_080_703;
 /// Seed of the continuous tasks.
 pub const SEED_TASKS: u64 = 20_080_704;
-/// Number of CRF attributes: 3 × 7 one-hot SVM decisions + 12 features.
-pub const N_ATTRIBUTES: usize = 3 * 7 + 12;
 
 /// Evaluation settings.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -76,6 +76,8 @@ pub struct EvalConfig {
     pub crf_c2: f64,
     /// L-BFGS iteration cap of CRF training.
     pub crf_max_iterations: usize,
+    /// The CRF's observation attributes.
+    pub crf_attributes: CrfAttributes,
 }
 
 impl EvalConfig {
@@ -89,6 +91,7 @@ impl EvalConfig {
             svm_gamma: vec![1.0, 4.0],
             crf_c2: 1.0,
             crf_max_iterations: 300,
+            crf_attributes: CrfAttributes::PAPER,
         }
     }
 }
@@ -199,34 +202,66 @@ fn frames_of(
     Ok((x, y))
 }
 
-/// CRF attributes of a scaled feature sequence and its SVM decisions.
-pub fn attributes(features: &FeatureSequence, svm_out: &[usize]) -> Result<Vec<Item>> {
-    if features.len() != svm_out.len() {
-        return Err(Error::DimensionMismatch {
-            what: "SVM decisions vs. frames",
-            expected: features.len(),
-            got: svm_out.len(),
-        });
+/// The CRF's observation attributes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct CrfAttributes {
+    /// The SVM decisions at `t − window ..= t + window` (one-hot per offset).
+    pub window: usize,
+    /// Also the 12 scaled features at `t` (real-valued).
+    pub raw_features: bool,
+}
+
+impl CrfAttributes {
+    /// Paper 07 §IV: the CRF is fed the SVM's primitive sequence; here a window of
+    /// ±2 frames of it, no raw features.
+    pub const PAPER: CrfAttributes = CrfAttributes {
+        window: 2,
+        raw_features: false,
+    };
+
+    /// Number of attribute ids.
+    pub fn n_attributes(&self) -> usize {
+        (2 * self.window + 1) * 7 + if self.raw_features { 12 } else { 0 }
     }
-    let n = svm_out.len();
-    Ok((0..n)
-        .map(|t| {
-            let mut item: Item = Vec::with_capacity(15);
-            if t > 0 {
-                item.push((svm_out[t - 1], 1.0));
-            }
-            item.push((7 + svm_out[t], 1.0));
-            if t + 1 < n {
-                item.push((14 + svm_out[t + 1], 1.0));
-            }
-            if let Some(row) = features.frame(t) {
-                for (d, &v) in row.iter().enumerate() {
-                    item.push((21 + d, v));
+
+    /// The items of a scaled feature sequence and its SVM decisions.
+    pub fn items(&self, features: &FeatureSequence, svm_out: &[usize]) -> Result<Vec<Item>> {
+        if features.len() != svm_out.len() {
+            return Err(Error::DimensionMismatch {
+                what: "SVM decisions vs. frames",
+                expected: features.len(),
+                got: svm_out.len(),
+            });
+        }
+        if let Some(&o) = svm_out.iter().find(|&&o| o >= 7) {
+            return Err(Error::UnknownLabel {
+                label: o.to_string(),
+                context: "SVM decision (0..7)",
+            });
+        }
+        let n = svm_out.len();
+        let w = self.window as isize;
+        let base = (2 * self.window + 1) * 7;
+        Ok((0..n)
+            .map(|t| {
+                let mut item: Item = Vec::with_capacity(base / 7 + 12);
+                for off in -w..=w {
+                    let u = t as isize + off;
+                    if u >= 0 && (u as usize) < n {
+                        item.push((((off + w) as usize) * 7 + svm_out[u as usize], 1.0));
+                    }
                 }
-            }
-            item
-        })
-        .collect())
+                if self.raw_features {
+                    if let Some(row) = features.frame(t) {
+                        for (d, &v) in row.iter().enumerate() {
+                            item.push((base + d, v));
+                        }
+                    }
+                }
+                item
+            })
+            .collect())
+    }
 }
 
 /// The frame range of a demonstration without its approach and retreat (a pick-up
@@ -279,6 +314,7 @@ fn majority<T: Copy + PartialEq>(
 /// approach of every action but the first left out (a pick-up keeps its remove with
 /// object). Returns the CRF items and the primitive labels.
 fn realise<'s>(
+    attrs: &CrfAttributes,
     sentence: &[Action],
     pick: &mut dyn FnMut(Action) -> Stored<'s>,
 ) -> Result<(Vec<Item>, Vec<usize>)> {
@@ -311,7 +347,7 @@ fn realise<'s>(
         times.extend((t0..t0 + (hi - lo)).map(|t| t as f64 / 30.0));
     }
     let fs = FeatureSequence::new(times, 12, feats)?;
-    Ok((attributes(&fs, &outs)?, prims))
+    Ok((attrs.items(&fs, &outs)?, prims))
 }
 
 /// Runs the protocol.
@@ -455,7 +491,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
         let mut f1_train = Vec::new();
         let mut f2_train = Vec::new();
         for v in variants.iter().filter(|v| v.0) {
-            let items = attributes(&v.3, &v.4)?;
+            let items = config.crf_attributes.items(&v.3, &v.4)?;
             f1_train.push(Sequence::labelled(
                 items.clone(),
                 vec![v.1.index(); items.len()],
@@ -465,14 +501,24 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
                 v.2.iter().map(|p| p.index()).collect(),
             ));
         }
-        let (crf1, _) = Crf::train(&f1_train, 5, N_ATTRIBUTES, &crf_settings)?;
-        let (crf2, _) = Crf::train(&f2_train, 7, N_ATTRIBUTES, &crf_settings)?;
+        let (crf1, _) = Crf::train(
+            &f1_train,
+            5,
+            config.crf_attributes.n_attributes(),
+            &crf_settings,
+        )?;
+        let (crf2, _) = Crf::train(
+            &f2_train,
+            7,
+            config.crf_attributes.n_attributes(),
+            &crf_settings,
+        )?;
         let mut ws = HmmWorkspace::new();
         for v in variants.iter().filter(|v| !v.0) {
             let truth = v.1;
             let got = hmm.decode(&v.4, &mut ws)?.map(|d| d.action);
             hmm_c.add(truth, got);
-            let items = attributes(&v.3, &v.4)?;
+            let items = config.crf_attributes.items(&v.3, &v.4)?;
             let l1 = crf1.decode(&items)?;
             let a1 = majority(&l1, 5, |l| l)
                 .map(Action::from_index)
@@ -564,12 +610,17 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
                         &train_store[k].1,
                     )
                 };
-                let (items, labels) = realise(sentence, &mut pick)?;
+                let (items, labels) = realise(&config.crf_attributes, sentence, &mut pick)?;
                 train.push(Sequence::labelled(items, labels));
             }
         }
         let t0 = Instant::now();
-        let (crf, _) = Crf::train(&train, 7, N_ATTRIBUTES, &crf_settings)?;
+        let (crf, _) = Crf::train(
+            &train,
+            7,
+            config.crf_attributes.n_attributes(),
+            &crf_settings,
+        )?;
         let crf_train_s = t0.elapsed().as_secs_f64();
         let mut counts = AlignmentCounts::default();
         for ti in 0..config.continuous_tests {
@@ -580,7 +631,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
                 let j = candidates[rng2.random_range(0..candidates.len())];
                 (&test_store[j].0, &test_data[j].primitives, &test_store[j].1)
             };
-            let (items, _) = realise(sentence, &mut pick)?;
+            let (items, _) = realise(&config.crf_attributes, sentence, &mut pick)?;
             let labels: Vec<Primitive> = crf
                 .decode(&items)?
                 .into_iter()
