@@ -66,19 +66,8 @@ fn clip_renormalise(p: &mut [f64]) {
     }
 }
 
-/// Checks that `models` are aligned: same state count, dimension, covariance kind and
-/// transition form.
-fn check_aligned(models: &[&Hmm], weights: &[f64]) -> Result<()> {
-    let first = models.first().ok_or(Error::Empty {
-        what: "exemplar models",
-    })?;
-    if weights.len() != models.len() {
-        return Err(Error::DimensionMismatch {
-            what: "interpolation weights vs. models",
-            expected: models.len(),
-            got: weights.len(),
-        });
-    }
+/// Checks that interpolation weights are finite and sum to 1 (an affine combination).
+pub(crate) fn check_affine_weights(weights: &[f64]) -> Result<()> {
     if let Some(w) = weights.iter().find(|w| !w.is_finite()) {
         return Err(Error::NonFinite {
             what: "interpolation weight",
@@ -93,6 +82,23 @@ fn check_aligned(models: &[&Hmm], weights: &[f64]) -> Result<()> {
             reason: "interpolation weights must sum to 1 (affine combination)",
         });
     }
+    Ok(())
+}
+
+/// Checks that `models` are aligned: same state count, dimension, covariance kind and
+/// transition form.
+fn check_aligned(models: &[&Hmm], weights: &[f64]) -> Result<()> {
+    let first = models.first().ok_or(Error::Empty {
+        what: "exemplar models",
+    })?;
+    if weights.len() != models.len() {
+        return Err(Error::DimensionMismatch {
+            what: "interpolation weights vs. models",
+            expected: models.len(),
+            got: weights.len(),
+        });
+    }
+    check_affine_weights(weights)?;
     for m in models {
         if m.n_states() != first.n_states() {
             return Err(Error::DimensionMismatch {

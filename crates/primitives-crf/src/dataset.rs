@@ -41,7 +41,7 @@
 //! difficulties of the paper come from what the actions share (the side movement, the
 //! grasp orientation) and from people's styles.
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::features::SensorRecording;
 use crate::labels::{Action, Primitive};
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -133,22 +133,7 @@ impl Default for GeneratorParams {
 impl GeneratorParams {
     /// Checks every setting.
     pub fn check(&self) -> Result<()> {
-        let finite_pos = |name: &'static str, v: f64| {
-            if !v.is_finite() {
-                Err(Error::NonFinite {
-                    what: name,
-                    value: v,
-                })
-            } else if !(v > 0.0) {
-                Err(Error::InvalidParameter {
-                    name,
-                    value: v,
-                    reason: "must be positive",
-                })
-            } else {
-                Ok(())
-            }
-        };
+        let finite_pos = check_positive;
         finite_pos("rate_hz", self.rate_hz)?;
         finite_pos("stand_distance_m", self.stand_distance_m)?;
         for h in self.table_heights_m {

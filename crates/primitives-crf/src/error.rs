@@ -71,3 +71,18 @@ pub enum Error {
 
 /// `Result` with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Checks that a setting is finite and positive.
+pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<()> {
+    if !value.is_finite() {
+        Err(Error::NonFinite { what: name, value })
+    } else if !(value > 0.0) {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            reason: "must be positive",
+        })
+    } else {
+        Ok(())
+    }
+}

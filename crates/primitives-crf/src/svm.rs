@@ -33,7 +33,7 @@
 //! parallel; a sample's class is the one with most votes, ties to the smaller class
 //! index (libsvm's rule). Results do not depend on the thread count.
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -88,22 +88,7 @@ impl Default for SvmParams {
 impl SvmParams {
     /// Checks every setting.
     pub fn check(&self) -> Result<()> {
-        let positive = |name: &'static str, v: f64| {
-            if !v.is_finite() {
-                Err(Error::NonFinite {
-                    what: name,
-                    value: v,
-                })
-            } else if !(v > 0.0) {
-                Err(Error::InvalidParameter {
-                    name,
-                    value: v,
-                    reason: "must be positive",
-                })
-            } else {
-                Ok(())
-            }
-        };
+        let positive = check_positive;
         positive("c", self.c)?;
         positive("gamma", self.gamma)?;
         positive("tol", self.tol)?;

@@ -32,7 +32,7 @@ use super::{
     Transitions, Workspace, LN_2PI,
 };
 use crate::error::{Error, Result};
-use crate::interp::SPD_FLOOR_FRACTION;
+use crate::interp::{check_affine_weights, SPD_FLOOR_FRACTION};
 
 /// The transition parameters of the exemplars, as linear probabilities.
 #[derive(Debug, Clone)]
@@ -230,20 +230,13 @@ impl AffineFamily {
                 got: directions.len(),
             });
         }
-        if let Some(w) = weights.iter().chain(directions).find(|w| !w.is_finite()) {
+        if let Some(w) = directions.iter().find(|w| !w.is_finite()) {
             return Err(Error::NonFinite {
-                what: "interpolation weight",
+                what: "interpolation weight direction",
                 value: *w,
             });
         }
-        let sum: f64 = weights.iter().sum();
-        if (sum - 1.0).abs() > 1e-9 {
-            return Err(Error::InvalidParameter {
-                name: "weights",
-                value: sum,
-                reason: "interpolation weights must sum to 1 (affine combination)",
-            });
-        }
+        check_affine_weights(weights)?;
         if !(inflation > 0.0) || !inflation.is_finite() {
             return Err(Error::InvalidParameter {
                 name: "inflation",
