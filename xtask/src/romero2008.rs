@@ -134,8 +134,21 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let mut metrics = BTreeMap::new();
     let mut rows = Vec::new();
     let mut figures = Vec::new();
+    let mut diagnosis_rows = Vec::new();
     for s in &out.sequences {
         let name = s.kind.name();
+        let d = &s.dtw_diagnosis;
+        if d.frames > 0 {
+            metrics.insert(
+                format!("dtw_{name}_true_start_match_rate"),
+                metric(d.true_start_match_rate(), "fraction", Better::Higher, 0.02),
+            );
+            diagnosis_rows.push(vec![
+                name.to_string(),
+                format!("{:.1}", 100.0 * s.dtw.match_rate()),
+                format!("{:.1}", 100.0 * d.true_start_match_rate()),
+            ]);
+        }
         for (method, m) in [("dtw", &s.dtw), ("icp", &s.icp)] {
             if let Some((mean, median, p90)) = m.fingertip_summary() {
                 for (stat, v, tol) in [
@@ -192,6 +205,14 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             "ms / frame".into(),
         ],
         rows,
+    }, Table {
+        caption: "Diagnosis of the DTW (contour_dtw::eval::DtwDiagnosis): match rate of the tracker (start from the previous frame) and of the same DP started in every frame from a correct pair (by the ground truth). Where the two agree, the wrong matches are the optimum of the eq. 9 objective (the epipolar ambiguity of Fig. 2), not a failure of the start-pair selection".into(),
+        header: vec![
+            "sequence".into(),
+            "DTW match rate %, tracked start".into(),
+            "from a true start pair".into(),
+        ],
+        rows: diagnosis_rows,
     }];
     let mut notes = vec![
         "Data: synthetic stereo hand sequences (contour_dtw::sim, docs/romero2008-hand-sequences.md): the articulated hand of datasets/models/human_hand.urdf ray-cast into a calibrated stereo head, contours by border following, every contour pixel with its true 3-D surface point. The paper's sequences and hand-marked ground truth are not available; it reports only density plots (Figs. 7–10), so no metric has a paper value and the comparison is with the paper's finding: ICP as good or slightly better on waving, DTW clearly better on the three object sequences.".into(),

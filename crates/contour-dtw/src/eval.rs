@@ -28,10 +28,16 @@
 //!   3-D point within the same tolerance). Dropped points count as not matched.
 //! - *Time per frame* of each matcher (matching only; contour extraction and
 //!   triangulation excluded).
+//! - *Diagnosis of the DTW* ([`DtwDiagnosis`]): the match rate of the same matcher
+//!   started in every frame from a correct start pair (the two contour points whose true
+//!   3-D points are nearest). The DP finds the path of least eq. 9 cost from its start,
+//!   so when this rate is no better than the tracker's, the wrong matches are what the
+//!   objective prefers (the ambiguity of the epipolar distance, Fig. 2), not a failure
+//!   of the start-pair selection.
 
 use crate::affine_icp::{AffineIcp, AffineIcpParams};
 use crate::contour::{Contour, FingertipParams, Orientation};
-use crate::dtw_match::{ContourTracker, DtwMatchParams};
+use crate::dtw_match::{ContourMatcher, ContourTracker, CyclicMode, DtwMatchParams, StartPair};
 use crate::epipolar::Epipolar;
 use crate::error::{Error, Result};
 use crate::reconstruct::{fingertip_3d, triangulate_pairs, ContourPoint3};
@@ -138,6 +144,53 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (x - lo as f64)
 }
 
+/// The ground-truth diagnosis of the DTW matches of one sequence (module docs): the
+/// same matcher started in every frame from a correct start pair.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct DtwDiagnosis {
+    /// Left points with a true partner in the right contour (all frames).
+    pub matchable: usize,
+    /// Of those, the ones matched correctly from the true start pair.
+    pub correct_from_true_start: usize,
+    /// Frames.
+    pub frames: usize,
+}
+
+impl DtwDiagnosis {
+    /// `correct_from_true_start / matchable` (0 without matchable points).
+    pub fn true_start_match_rate(&self) -> f64 {
+        if self.matchable == 0 {
+            0.0
+        } else {
+            self.correct_from_true_start as f64 / self.matchable as f64
+        }
+    }
+}
+
+/// For every point of `left`: whether `right` has a point whose true 3-D point lies
+/// within `tol` (m) of its own, i.e. whether it can be matched at all.
+pub fn true_partners(left: &Prepared, right: &Prepared, tol: f64) -> Vec<bool> {
+    left.truth
+        .iter()
+        .map(|p| right.truth.iter().any(|q| (p - q).norm() <= tol))
+        .collect()
+}
+
+/// The pair of contour points whose true 3-D points are nearest each other: a correct
+/// start pair (ties: the first in row-major order).
+pub fn true_start_pair(left: &Prepared, right: &Prepared) -> (usize, usize) {
+    let mut best = (f64::INFINITY, (0, 0));
+    for (i, a) in left.truth.iter().enumerate() {
+        for (j, b) in right.truth.iter().enumerate() {
+            let d = (a - b).norm_squared();
+            if d < best.0 {
+                best = (d, (i, j));
+            }
+        }
+    }
+    best.1
+}
+
 /// One frame's 3-D contours in the left camera's frame (x right, y down, z forward; m),
 /// for the reconstruction figures (Figs. 11–13).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -165,6 +218,8 @@ pub struct SequenceResult {
     pub dtw: MethodResult,
     /// ICP.
     pub icp: MethodResult,
+    /// The ground-truth diagnosis of the DTW matches.
+    pub dtw_diagnosis: DtwDiagnosis,
     /// The middle frame's reconstructions.
     pub reconstruction: Reconstruction,
 }
@@ -201,27 +256,43 @@ fn time_dtw_distance() -> Result<f64> {
 }
 
 /// A contour resampled for matching, with the ground truth of every point.
-struct Prepared {
-    contour: Contour,
-    truth: Vec<Point3<f64>>,
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prepared {
+    /// The resampled contour, [`Orientation::Positive`].
+    pub contour: Contour,
+    /// The true 3-D point (world frame, m) of every point: that of its nearest source
+    /// pixel.
+    pub truth: Vec<Point3<f64>>,
+    /// The hand link (index into the model's links) of every point's source pixel.
+    pub link: Vec<usize>,
 }
 
 /// Resamples a rendered contour to `n` points by arc length, orients it
-/// [`Orientation::Positive`], and gives each point the ground truth of its nearest
-/// source pixel.
-fn prepare(c: &Contour2d, n: usize) -> Result<Prepared> {
-    if c.points.len() != c.world.len() {
-        return Err(Error::DimensionMismatch {
-            what: "contour ground truth",
-            expected: c.points.len(),
-            got: c.world.len(),
-        });
+/// [`Orientation::Positive`], and gives each point the ground truth (3-D point and
+/// link) of its nearest source pixel: the first step of the protocol (module docs).
+///
+/// # Errors
+/// [`Error::DimensionMismatch`] if the ground truth does not have one entry per pixel,
+/// and the contour's errors (fewer than 3 points, degenerate, `n < 3`).
+pub fn prepare(c: &Contour2d, n: usize) -> Result<Prepared> {
+    for (what, len) in [
+        ("contour ground truth", c.world.len()),
+        ("contour links", c.link.len()),
+    ] {
+        if len != c.points.len() {
+            return Err(Error::DimensionMismatch {
+                what,
+                expected: c.points.len(),
+                got: len,
+            });
+        }
     }
     let raw = Contour::new(c.points.clone())?;
     let positions = raw.resample_positions(n)?;
     let len = c.points.len();
     let mut points: Vec<Point2<f64>> = Vec::with_capacity(n);
     let mut truth = Vec::with_capacity(n);
+    let mut link = Vec::with_capacity(n);
     for p in positions {
         points.push(raw.at(p));
         let k = if p.t < 0.5 {
@@ -230,13 +301,19 @@ fn prepare(c: &Contour2d, n: usize) -> Result<Prepared> {
             (p.segment + 1) % len
         };
         truth.push(c.world[k]);
+        link.push(c.link[k]);
     }
     let mut contour = Contour::new(points)?;
     if contour.orientation() != Orientation::Positive {
         contour = contour.oriented(Orientation::Positive);
         truth[1..].reverse();
+        link[1..].reverse();
     }
-    Ok(Prepared { contour, truth })
+    Ok(Prepared {
+        contour,
+        truth,
+        link,
+    })
 }
 
 /// Scores one method's pairs on one frame.
@@ -299,17 +376,15 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
         let mut tracker = ContourTracker::new(config.dtw.clone());
         let (mut dtw, mut icp_res) = (MethodResult::default(), MethodResult::default());
         let mut reconstruction = Reconstruction::default();
+        let mut diagnosis = DtwDiagnosis::default();
+        let mut oracle = ContourMatcher::new(config.dtw.clone());
         let middle = seq.frames.len() / 2;
         for (f, frame) in seq.frames.iter().enumerate() {
             let left = prepare(&frame.left, config.contour_points)?;
             let right = prepare(&frame.right, config.contour_points)?;
             let tips = left.contour.fingertips(&config.fingertips)?;
             let tol = config.match_tolerance_m;
-            let partner: Vec<bool> = left
-                .truth
-                .iter()
-                .map(|p| right.truth.iter().any(|q| (p - q).norm() <= tol))
-                .collect();
+            let partner = true_partners(&left, &right, tol);
 
             let t0 = Instant::now();
             let m = tracker.track(&epipolar, &left.contour, &right.contour)?;
@@ -317,6 +392,18 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
             let dtw_pts = score(
                 &mut dtw, &seq.rig, &left, &right, &m.pairs, &tips, tol, &partner,
             )?;
+            if config.dtw.cyclic == CyclicMode::StartPair {
+                let (i0, j0) = true_start_pair(&left, &right);
+                let start = StartPair::Given(i0, j0);
+                let d = oracle.match_contours(&epipolar, &left.contour, &right.contour, start)?;
+                diagnosis.matchable += partner.iter().filter(|&&p| p).count();
+                diagnosis.correct_from_true_start += d
+                    .pairs
+                    .iter()
+                    .filter(|&&(i, j)| partner[i] && (left.truth[i] - right.truth[j]).norm() <= tol)
+                    .count();
+                diagnosis.frames += 1;
+            }
 
             let t0 = Instant::now();
             let a = icp.align(left.contour.points(), right.contour.points())?;
@@ -355,6 +442,7 @@ pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
             skipped: seq.skipped,
             dtw,
             icp: icp_res,
+            dtw_diagnosis: diagnosis,
             reconstruction,
         });
     }
