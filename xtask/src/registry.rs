@@ -166,7 +166,7 @@ pub const DATASETS: &[Dataset] = &[
         description: "stereo hand-contour sequences with ground-truth correspondences (paper 06)",
         issue: 7,
         version: 1,
-        generate: None,
+        generate: Some(crate::romero2008::generate_hand_contours),
     },
     Dataset {
         name: "stereo-upper-body",

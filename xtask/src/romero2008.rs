@@ -95,36 +95,47 @@ fn sequence_figures(s: &SequenceResult, figures: &mut Vec<Figure>) {
             ),
         ],
     });
-    let top = |pts: &[nalgebra::Point3<f64>]| -> Vec<(f64, f64)> {
-        pts.iter().map(|p| (100.0 * p.x, 100.0 * p.z)).collect()
-    };
     let r = &s.reconstruction;
-    figures.push(Figure {
-        name: format!("reconstruction-{name}"),
-        title: format!(
-            "3-D contour, {name}, frame {} (top view; Figs. 11–13)",
-            r.frame
+    // Top view (x, depth) and side view (depth, height) in the left camera's frame
+    // (x right, y down, z forward), in cm; height is -y so that up is up.
+    type View = fn(&nalgebra::Point3<f64>) -> (f64, f64);
+    let views: [(&str, &str, &str, &str, View); 2] = [
+        (
+            "reconstruction",
+            "top view",
+            "x, left camera (cm)",
+            "depth z (cm)",
+            |p| (100.0 * p.x, 100.0 * p.z),
         ),
-        x_label: "x, left camera (cm)".into(),
-        y_label: "depth z (cm)".into(),
-        series: vec![
-            Series {
-                label: "ground truth".into(),
-                points: top(&r.truth),
-                style: Style::Points,
-            },
-            Series {
-                label: "DTW".into(),
-                points: top(&r.dtw),
-                style: Style::Points,
-            },
-            Series {
-                label: "ICP (affine)".into(),
-                points: top(&r.icp),
-                style: Style::Points,
-            },
-        ],
-    });
+        (
+            "reconstruction-side",
+            "side view",
+            "depth z (cm)",
+            "height −y, left camera (cm)",
+            |p| (100.0 * p.z, -100.0 * p.y),
+        ),
+    ];
+    for (prefix, view, x_label, y_label, project) in views {
+        let series = |label: &str, pts: &[nalgebra::Point3<f64>]| Series {
+            label: label.into(),
+            points: pts.iter().map(project).collect(),
+            style: Style::Points,
+        };
+        figures.push(Figure {
+            name: format!("{prefix}-{name}"),
+            title: format!(
+                "3-D contour, {name}, frame {} ({view}; Figs. 11–13)",
+                r.frame
+            ),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: vec![
+                series("ground truth", &r.truth),
+                series("DTW", &r.dtw),
+                series("ICP (affine)", &r.icp),
+            ],
+        });
+    }
 }
 
 /// Runs the evaluation and builds the report.
@@ -245,4 +256,329 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         figures,
         heatmaps: vec![],
     })
+}
+
+/// MCAP schema name of the per-frame stereo contour messages.
+const CONTOURS_SCHEMA_NAME: &str = "contour_dtw.StereoContours";
+
+/// JSON Schema of [`ContoursMessage`] (the `t` field is added by the writer).
+const CONTOURS_SCHEMA: &str = r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "contour_dtw.StereoContours",
+  "description": "The hand's outer contour in both views of one stereo frame, every border pixel with its ground-truth world point (m) and hand link",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number", "description": "time (s)"},
+    "frame": {"type": "integer", "minimum": 0},
+    "left": {"$ref": "#/$defs/view"},
+    "right": {"$ref": "#/$defs/view"},
+    "hand_pixels": {"type": "array", "items": {"type": "integer"}, "minItems": 2, "maxItems": 2}
+  },
+  "required": ["t", "frame", "left", "right", "hand_pixels"],
+  "$defs": {
+    "view": {
+      "type": "object",
+      "properties": {
+        "points": {"type": "array", "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}, "description": "border pixels (px, x right, y down), in order, with contour noise"},
+        "world": {"type": "array", "items": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}, "description": "world point (m) seen at each border pixel"},
+        "link": {"type": "array", "items": {"type": "integer", "minimum": 0}, "description": "hand link index (index.json: links) of each border pixel"}
+      },
+      "required": ["points", "world", "link"]
+    }
+  }
+}"##;
+
+/// MCAP schema name of the per-frame object poses.
+const OBJECTS_SCHEMA_NAME: &str = "contour_dtw.SceneObjects";
+
+/// JSON Schema of [`ObjectsMessage`].
+const OBJECTS_SCHEMA: &str = r##"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "contour_dtw.SceneObjects",
+  "description": "The objects of one frame: shape, sizes (m) and world pose (translation m, unit quaternion x y z w)",
+  "type": "object",
+  "properties": {
+    "t": {"type": "number"},
+    "objects": {
+      "type": "array",
+      "items": {
+        "type": "object",
+        "properties": {
+          "shape": {"enum": ["box", "cylinder", "capsule", "sphere"]},
+          "size": {"type": "array", "items": {"type": "number"}, "description": "box: full side lengths x y z; cylinder, capsule: radius, length along z; sphere: radius"},
+          "translation": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3},
+          "rotation_xyzw": {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4}
+        },
+        "required": ["shape", "size", "translation", "rotation_xyzw"]
+      }
+    }
+  },
+  "required": ["t", "objects"]
+}"##;
+
+/// One view of [`ContoursMessage`].
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ViewMessage {
+    points: Vec<[f64; 2]>,
+    world: Vec<[f64; 3]>,
+    link: Vec<usize>,
+}
+
+impl ViewMessage {
+    fn of(c: &contour_dtw::render::Contour2d) -> Self {
+        Self {
+            points: c.points.iter().map(|p| [p.x, p.y]).collect(),
+            world: c.world.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            link: c.link.clone(),
+        }
+    }
+}
+
+/// One frame of `/<sequence>/contours`.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ContoursMessage {
+    frame: usize,
+    left: ViewMessage,
+    right: ViewMessage,
+    hand_pixels: [usize; 2],
+}
+
+/// One object of [`ObjectsMessage`].
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ObjectMessage {
+    shape: String,
+    size: Vec<f64>,
+    translation: [f64; 3],
+    rotation_xyzw: [f64; 4],
+}
+
+/// One frame of `/<sequence>/objects`.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct ObjectsMessage {
+    objects: Vec<ObjectMessage>,
+}
+
+fn object_message(o: &contour_dtw::render::SceneObject) -> ObjectMessage {
+    use contour_dtw::render::ObjectShape;
+    let (shape, size) = match *o.shape() {
+        ObjectShape::Box { size } => ("box", vec![size.x, size.y, size.z]),
+        ObjectShape::Cylinder { radius, length } => ("cylinder", vec![radius, length]),
+        ObjectShape::Capsule { radius, length } => ("capsule", vec![radius, length]),
+        ObjectShape::Sphere { radius } => ("sphere", vec![radius]),
+    };
+    let pose = o.world_from_object();
+    let q = pose.rotation.quaternion();
+    ObjectMessage {
+        shape: shape.into(),
+        size,
+        translation: [pose.translation.x, pose.translation.y, pose.translation.z],
+        rotation_xyzw: [q.i, q.j, q.k, q.w],
+    }
+}
+
+/// `cargo xtask gen hand-contours`: the eval's four sequences (`contour_dtw::sim`, seeds
+/// `contour_dtw::eval::SEED + k` in `SequenceKind::ALL` order, full length) as MCAP.
+/// `hand_contours.mcap` holds per sequence `<s>`:
+/// - `/<s>/contours`: per frame both views' contour pixels with their true world points
+///   and links (`contour_dtw.StereoContours`);
+/// - `/<s>/joint_states`: the hand model's 26 joint values (trajectory, named channels);
+/// - `/<s>/fingertips`: the five fingertips' world positions (markers);
+/// - `/<s>/objects`: the objects' shapes and poses (`contour_dtw.SceneObjects`).
+///
+/// `index.json` holds the stereo rig (both cameras' intrinsics and poses), the link names
+/// per sequence (the model of `pushing` etc. includes the forearm stub), frames and
+/// skipped frames.
+pub fn generate_hand_contours(dir: &std::path::Path, _seed: u64) -> Result<serde_json::Value> {
+    use contour_dtw::eval::SEED;
+    use contour_dtw::sim::{Generator, GeneratorParams, SequenceKind};
+    use oac_core::{MarkerSet, McapWriter, Trajectory};
+    let params = GeneratorParams::default();
+    let mut generator = Generator::new(params.clone())?;
+    let mut w = McapWriter::create(dir.join("hand_contours.mcap"))?;
+    let mut sequences = Vec::new();
+    for (k, &kind) in SequenceKind::ALL.iter().enumerate() {
+        let seed = SEED + k as u64;
+        let seq = generator.sequence(kind, seed)?;
+        let name = kind.name();
+        let model = generator.model(kind);
+        let contours: Vec<(f64, ContoursMessage)> = seq
+            .frames
+            .iter()
+            .map(|f| {
+                (
+                    f.time_s,
+                    ContoursMessage {
+                        frame: f.index,
+                        left: ViewMessage::of(&f.left),
+                        right: ViewMessage::of(&f.right),
+                        hand_pixels: f.hand_pixels,
+                    },
+                )
+            })
+            .collect();
+        w.write_messages(
+            &format!("/{name}/contours"),
+            CONTOURS_SCHEMA_NAME,
+            CONTOURS_SCHEMA,
+            &contours,
+        )?;
+        let times: Vec<f64> = seq.frames.iter().map(|f| f.time_s).collect();
+        let dof = model.dof();
+        let joint_names: Vec<String> = (0..dof)
+            .map(|j| {
+                model
+                    .dof_joint(j)
+                    .map(|joint| joint.name.clone())
+                    .ok_or_else(|| anyhow::anyhow!("joint {j} of {dof} missing"))
+            })
+            .collect::<Result<_>>()?;
+        let mut q = Vec::with_capacity(times.len() * dof);
+        for f in &seq.frames {
+            anyhow::ensure!(
+                f.hand_state_q.len() == dof,
+                "frame {}: {} joint values for {dof} joints",
+                f.index,
+                f.hand_state_q.len()
+            );
+            q.extend_from_slice(&f.hand_state_q);
+        }
+        let names: Vec<&str> = joint_names.iter().map(String::as_str).collect();
+        w.write_trajectory(
+            &format!("/{name}/joint_states"),
+            &Trajectory::new(times.clone(), dof, q)?,
+            Some(&names),
+        )?;
+        let tips = [
+            "tip_thumb",
+            "tip_index",
+            "tip_middle",
+            "tip_ring",
+            "tip_little",
+        ];
+        let mut markers = MarkerSet::new(tips.iter().map(|s| s.to_string()).collect())?;
+        for f in &seq.frames {
+            let frame: Vec<_> = f.tips_world.iter().map(|p| Some(*p)).collect();
+            markers.push_frame(f.time_s, &frame)?;
+        }
+        w.write_markers(&format!("/{name}/fingertips"), &markers)?;
+        let objects: Vec<(f64, ObjectsMessage)> = seq
+            .frames
+            .iter()
+            .map(|f| {
+                (
+                    f.time_s,
+                    ObjectsMessage {
+                        objects: f.objects.iter().map(object_message).collect(),
+                    },
+                )
+            })
+            .collect();
+        w.write_messages(
+            &format!("/{name}/objects"),
+            OBJECTS_SCHEMA_NAME,
+            OBJECTS_SCHEMA,
+            &objects,
+        )?;
+        sequences.push(serde_json::json!({
+            "sequence": name,
+            "seed": seed,
+            "frames": seq.frames.len(),
+            "skipped": seq.skipped,
+            "links": model.links().iter().map(|l| l.name.as_str()).collect::<Vec<_>>(),
+            "topics": {
+                "contours": format!("/{name}/contours"),
+                "joint_states": format!("/{name}/joint_states"),
+                "fingertips": format!("/{name}/fingertips"),
+                "objects": format!("/{name}/objects"),
+            },
+        }));
+    }
+    w.finish()?;
+    let index = serde_json::json!({
+        "rig": generator.rig(),
+        "sequences": sequences,
+    });
+    std::fs::write(
+        dir.join("index.json"),
+        serde_json::to_string_pretty(&index)? + "\n",
+    )?;
+    Ok(serde_json::json!({
+        "generator": params,
+        "seeds": SequenceKind::ALL.iter().enumerate().map(|(k, s)| (s.name(), SEED + k as u64)).collect::<BTreeMap<_, _>>(),
+        "docs": "docs/romero2008-hand-sequences.md",
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use contour_dtw::sim::{Generator, GeneratorParams, SequenceKind};
+    use oac_core::McapReader;
+
+    #[test]
+    fn the_hand_contour_dataset_reads_back_as_generated() {
+        let dir = tempfile::tempdir().unwrap();
+        let params = generate_hand_contours(dir.path(), 0).unwrap();
+        assert_eq!(params["seeds"]["pushing"], contour_dtw::eval::SEED + 1);
+        // The schemas are JSON objects (viewers need them to parse).
+        for schema in [CONTOURS_SCHEMA, OBJECTS_SCHEMA] {
+            assert!(serde_json::from_str::<serde_json::Value>(schema)
+                .unwrap()
+                .is_object());
+        }
+        let r = McapReader::open(dir.path().join("hand_contours.mcap")).unwrap();
+        assert_eq!(r.topics().len(), 4 * SequenceKind::ALL.len());
+        let mut generator = Generator::new(GeneratorParams::default()).unwrap();
+        let kind = SequenceKind::Pushing;
+        let seq = generator
+            .sequence(kind, contour_dtw::eval::SEED + 1)
+            .unwrap();
+        let contours: Vec<(f64, ContoursMessage)> = r
+            .read_messages("/pushing/contours", CONTOURS_SCHEMA_NAME)
+            .unwrap();
+        assert_eq!(contours.len(), seq.frames.len());
+        for ((t, m), f) in contours.iter().zip(&seq.frames) {
+            assert_eq!(
+                (*t, m.frame, m.hand_pixels),
+                (f.time_s, f.index, f.hand_pixels)
+            );
+            for (v, c) in [(&m.left, &f.left), (&m.right, &f.right)] {
+                assert_eq!(v.points.len(), c.points.len());
+                assert!(v
+                    .points
+                    .iter()
+                    .zip(&c.points)
+                    .all(|(a, b)| *a == [b.x, b.y]));
+                assert!(v
+                    .world
+                    .iter()
+                    .zip(&c.world)
+                    .all(|(a, b)| *a == [b.x, b.y, b.z]));
+                assert_eq!(v.link, c.link);
+            }
+        }
+        let q = r.read_trajectory("/pushing/joint_states").unwrap();
+        assert_eq!(q.dim(), generator.model(kind).dof());
+        assert_eq!(q.sample(10).unwrap(), &seq.frames[10].hand_state_q[..]);
+        let tips = r.read_markers("/pushing/fingertips").unwrap();
+        assert_eq!(tips.frame(0).unwrap()[2], Some(seq.frames[0].tips_world[2]));
+        let objects: Vec<(f64, ObjectsMessage)> = r
+            .read_messages("/pushing/objects", OBJECTS_SCHEMA_NAME)
+            .unwrap();
+        // Frame 0's objects: the sleeve (a cylinder) and the box, in the frame's order.
+        let (written, truth) = (&objects[0].1.objects, &seq.frames[0].objects);
+        assert_eq!(written.len(), truth.len());
+        assert!(written
+            .iter()
+            .any(|o| o.shape == "box" && o.size.len() == 3));
+        for (o, t) in written.iter().zip(truth) {
+            let p = t.world_from_object().translation;
+            assert_eq!(o.translation, [p.x, p.y, p.z]);
+        }
+        let index: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("index.json")).unwrap())
+                .unwrap();
+        assert_eq!(index["sequences"][1]["frames"], seq.frames.len());
+        assert!(index["rig"].is_object());
+    }
 }

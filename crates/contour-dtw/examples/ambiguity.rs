@@ -2,16 +2,22 @@
 //! ambiguity): for every hand link, the contour points that have a true partner in the
 //! other view and how many of them DTW (tracked start), DTW from a true start pair and
 //! the affine ICP match wrongly, with the mean image offset (px along the epipolar
-//! line) of DTW's wrong matches from the true partner.
+//! line) of DTW's wrong matches from the true partner. Then the tracked DTW's match
+//! rate under variants of the settings (contour points, symmetric cost, alignment
+//! weight, the doubled variant), to show whether any of them removes the ambiguity.
 //!
 //! Run with `cargo run --release -p contour-dtw --example ambiguity -- pushing`
 //! (or `waving`, `moving`, `rotating`; default `pushing`).
 
 use contour_dtw::affine_icp::{AffineIcp, AffineIcpParams};
-use contour_dtw::dtw_match::{ContourMatcher, ContourTracker, DtwMatchParams, StartPair};
-use contour_dtw::epipolar::Epipolar;
+use contour_dtw::dtw_match::{
+    ContourMatcher, ContourTracker, CyclicMode, DtwMatchParams, StartPair,
+};
+use contour_dtw::epipolar::{Epipolar, EpipolarCost};
 use contour_dtw::eval::{prepare, true_partners, true_start_pair, EvalConfig, Prepared, SEED};
+use contour_dtw::sim::Sequence;
 use contour_dtw::sim::{Generator, SequenceKind};
+use oac_core::StepPattern;
 use std::collections::BTreeMap;
 
 /// Per link: matchable points, wrong matches of DTW / DTW from a true start / ICP, and
@@ -109,7 +115,75 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:<18} {:>9} {:>11} {:>16} {:>10}",
         "all", total.matchable, total.wrong[0], total.wrong[1], total.wrong[2]
     );
+    println!("\ntracked DTW under other settings:");
+    let default = DtwMatchParams::default();
+    let variants: Vec<(&str, usize, DtwMatchParams)> = vec![
+        ("default (300 points)", 300, default.clone()),
+        ("150 points", 150, default.clone()),
+        ("600 points", 600, default.clone()),
+        (
+            "symmetric epipolar cost",
+            300,
+            DtwMatchParams {
+                cost: EpipolarCost::Symmetric,
+                ..default.clone()
+            },
+        ),
+        (
+            "alignment weight 1.2",
+            300,
+            DtwMatchParams {
+                pattern: StepPattern::unit(1.0, 1.2)?,
+                ..default.clone()
+            },
+        ),
+        (
+            "alignment weight 2",
+            300,
+            DtwMatchParams {
+                pattern: StepPattern::unit(1.0, 2.0)?,
+                ..default.clone()
+            },
+        ),
+        (
+            "doubled contour",
+            300,
+            DtwMatchParams {
+                cyclic: CyclicMode::Doubled,
+                ..default.clone()
+            },
+        ),
+    ];
+    for (label, points, params) in variants {
+        let rate = tracked_rate(&seq, &epipolar, points, params, tol)?;
+        println!("{label:<26} match rate {:.1} %", 100.0 * rate);
+    }
     Ok(())
+}
+
+/// The match rate of the tracked DTW with the given settings over the sequence.
+fn tracked_rate(
+    seq: &Sequence,
+    epipolar: &Epipolar,
+    points: usize,
+    params: DtwMatchParams,
+    tol: f64,
+) -> Result<f64, contour_dtw::Error> {
+    let mut tracker = ContourTracker::new(params);
+    let (mut correct_pairs, mut matchable) = (0, 0);
+    for frame in &seq.frames {
+        let left = prepare(&frame.left, points)?;
+        let right = prepare(&frame.right, points)?;
+        let partner = true_partners(&left, &right, tol);
+        let m = tracker.track(epipolar, &left.contour, &right.contour)?;
+        matchable += partner.iter().filter(|&&p| p).count();
+        correct_pairs += m
+            .pairs
+            .iter()
+            .filter(|&&(i, j)| partner[i] && correct(&left, &right, i, j, tol))
+            .count();
+    }
+    Ok(correct_pairs as f64 / matchable.max(1) as f64)
 }
 
 fn correct(left: &Prepared, right: &Prepared, i: usize, j: usize, tol: f64) -> bool {

@@ -1,9 +1,13 @@
-//! MCAP files of trajectories, marker sets and label sequences.
+//! MCAP files of trajectories, marker sets, label sequences and caller-defined messages.
 //!
 //! [`McapWriter`] writes [`Trajectory`], [`MarkerSet`] and [`LabelSequence`] streams into
-//! one MCAP file, one topic per stream; [`McapReader`] reads them back bit-exactly. The
-//! files are plain MCAP with JSON messages and JSON Schemas, so MCAP tools (`mcap info`,
-//! `mcap cat --json`) and viewers (Foxglove, Lichtblick) open them as they are.
+//! one MCAP file, one topic per stream; [`McapReader`] reads them back bit-exactly. A
+//! fourth, generic kind holds time-stamped messages of any serde type that serializes to
+//! a JSON object, with a JSON Schema the caller provides
+//! ([`McapWriter::write_messages`], [`McapReader::read_messages`]; see
+//! [*Caller-defined messages*](#caller-defined-messages)). The files are plain MCAP with
+//! JSON messages and JSON Schemas, so MCAP tools (`mcap info`, `mcap cat --json`) and
+//! viewers (Foxglove, Lichtblick) open them as they are.
 //!
 //! ```no_run
 //! use oac_core::{LabelSequence, McapReader, McapWriter, Trajectory};
@@ -29,15 +33,18 @@
 //!   channels repeated in the summary, summary offsets, and CRCs over every chunk, the data
 //!   section and the summary section.
 //! * One channel per topic (a topic is written once per file). Message encoding `json`,
-//!   schema encoding `jsonschema` (JSON Schema draft 2020-12, one schema per kind).
-//! * Every channel's metadata holds `oac_kind` (`trajectory`, `markers` or `labels`),
-//!   `oac_format` (`1`) and `log_time_origin_s` (see *Time* below), plus per kind:
+//!   schema encoding `jsonschema` (JSON Schema draft 2020-12, one schema per built-in
+//!   kind; the caller's schema for `messages`).
+//! * Every channel's metadata holds `oac_kind` (`trajectory`, `markers`, `labels` or
+//!   `messages`), `oac_format` (`1`) and `log_time_origin_s` (see *Time* below), plus per
+//!   kind:
 //!
 //! | kind | schema name | one message per | message JSON | more channel metadata |
 //! |------|-------------|-----------------|--------------|-----------------------|
 //! | `trajectory` | `oac.TrajectorySample` | sample | `{"t": 0.25, "values": [0.1, -2.0]}` | `dim` (`"2"`), optional `channel_names` (JSON array, `["shoulder","elbow"]`) |
 //! | `markers` | `oac.MarkerFrame` | frame | `{"t": 0.25, "markers": [{"name": "hand", "position": [0.1, 0.2, 1.3]}]}` | `marker_names` (JSON array, storage order) |
 //! | `labels` | `oac.Label` | label | `{"t": 0.25, "label": "reach"}` | — |
+//! | `messages` | the caller's (not starting with `oac.`) | item | `{"t": 0.25, ...}`: the caller's object, `t` added first | — |
 //!
 //! Values are in SI units (positions in metres). A marker missing in a frame is
 //! **omitted** from that frame's `markers` list (so every message matches its schema);
@@ -45,6 +52,61 @@
 //! in their shortest round-trip form and read back exactly (serde_json with its
 //! `float_roundtrip` feature), so a round trip is bit-identical.
 //! A message's `sequence` is its index within its topic, from 0.
+//!
+//! # Caller-defined messages
+//!
+//! [`McapWriter::write_messages`] writes a stream of `(t, T)` items, `T` any
+//! [`Serialize`] type whose JSON is an object without a field `t` (a struct, a map).
+//! Each message is that object with the time stamp added as its first field, e.g.
+//! `{"t": 0.25, "left": [[12.5, 3.0]], "right": []}`, and the channel's schema is the
+//! caller's schema name and JSON Schema text. [`McapReader::read_messages`] takes `t` out
+//! again and deserializes the rest into `T`; `f64` fields round-trip bit-exactly like the
+//! built-in kinds. Use it for streams of variable shape (e.g. per-frame contours):
+//!
+//! ```
+//! use oac_core::{McapReader, McapWriter};
+//! use serde::{Deserialize, Serialize};
+//! use std::io::Cursor;
+//!
+//! /// One frame of stereo hand contours (pixels), of any length per camera.
+//! #[derive(Debug, PartialEq, Serialize, Deserialize)]
+//! struct HandContours {
+//!     left: Vec<[f64; 2]>,
+//!     right: Vec<[f64; 2]>,
+//! }
+//!
+//! const SCHEMA: &str = r#"{
+//!   "$schema": "https://json-schema.org/draft/2020-12/schema",
+//!   "title": "demo.HandContours",
+//!   "type": "object",
+//!   "properties": {
+//!     "t": { "type": "number" },
+//!     "left": { "type": "array", "items": { "type": "array", "items": { "type": "number" } } },
+//!     "right": { "type": "array", "items": { "type": "array", "items": { "type": "number" } } }
+//!   },
+//!   "required": ["t", "left", "right"]
+//! }"#;
+//!
+//! # fn main() -> oac_core::Result<()> {
+//! let frames = vec![
+//!     (0.0, HandContours { left: vec![[12.5, 3.0], [13.0, 4.25]], right: vec![] }),
+//!     (0.04, HandContours { left: vec![[12.0, 3.5]], right: vec![[40.0, 3.5]] }),
+//! ];
+//! let mut w = McapWriter::new(Cursor::new(Vec::new()))?;
+//! w.write_messages("/hand_contours", "demo.HandContours", SCHEMA, &frames)?;
+//! let bytes = w.finish()?.into_inner();
+//!
+//! let r = McapReader::from_bytes(bytes)?;
+//! assert_eq!(r.kind("/hand_contours")?, Some("messages"));
+//! let read: Vec<(f64, HandContours)> = r.read_messages("/hand_contours", "demo.HandContours")?;
+//! assert_eq!(read, frames);
+//! # Ok(()) }
+//! ```
+//!
+//! oac does not validate messages against the caller's schema (it is stored for viewers
+//! and tools). serde_json writes a non-finite `f64` inside `T` as `null`, which does not
+//! read back as a number: keep fields finite, or make them `Option<f64>`. Integers
+//! round-trip exactly within `i64`/`u64`.
 //!
 //! # Time
 //!
@@ -78,7 +140,9 @@
 //! serde_json (one JSON object, no repeated keys, the fields above with the right types,
 //! numbers in `f64` range; other fields are ignored; errors name the topic and the message
 //! index), and validates the result through the type's constructor (finite, strictly
-//! increasing time stamps; dimensions).
+//! increasing time stamps; dimensions). [`McapReader::read_messages`] checks the time
+//! stamps itself and leaves the rest of each message to `T`'s `Deserialize` (which
+//! decides whether unknown fields are ignored).
 //!
 //! # Limitations
 //!
@@ -102,9 +166,10 @@ use mcap::records::{self, op, MessageHeader, Record};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{Channel, McapError, WriteOptions, MAGIC};
 use nalgebra::Point3;
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::{self, DeserializeOwned, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Number, Value};
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::ffi::OsString;
 use std::fmt;
@@ -128,6 +193,13 @@ const KEY_ORIGIN: &str = "log_time_origin_s";
 const KEY_DIM: &str = "dim";
 const KEY_CHANNEL_NAMES: &str = "channel_names";
 const KEY_MARKER_NAMES: &str = "marker_names";
+
+/// `oac_kind` of the streams of caller-defined messages.
+const KIND_MESSAGES: &str = "messages";
+/// Schema names starting with this are reserved for the built-in kinds.
+const RESERVED_SCHEMA_PREFIX: &str = "oac.";
+/// The time stamp field of every message.
+const TIME_FIELD: &str = "t";
 
 const TRAJECTORY_SCHEMA: &str = r#"{
   "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -331,8 +403,8 @@ fn create_temp_file(dir: &Path, name: &std::ffi::OsStr) -> io::Result<(PathBuf, 
     ))
 }
 
-/// Writes trajectories, marker sets and label sequences into one MCAP file (layout in the
-/// [module documentation](self)).
+/// Writes trajectories, marker sets, label sequences and caller-defined messages into one
+/// MCAP file (layout in the [module documentation](self)).
 ///
 /// [`McapWriter::create`] writes a file atomically: everything goes to a temporary file
 /// beside the destination, and only [`McapWriter::finish`] renames the complete file onto
@@ -462,7 +534,7 @@ impl<W: Write + Seek> McapWriter<W> {
     ) -> Result<()> {
         self.check_topic(topic)?;
         let dim = trajectory.dim();
-        let mut metadata = self.base_metadata(Kind::Trajectory);
+        let mut metadata = self.base_metadata(Kind::Trajectory.name());
         metadata.insert(KEY_DIM.into(), dim.to_string());
         if let Some(names) = channel_names {
             if names.len() != dim {
@@ -480,7 +552,7 @@ impl<W: Write + Seek> McapWriter<W> {
             }
             metadata.insert(KEY_CHANNEL_NAMES.into(), serde_json::to_string(names)?);
         }
-        let channel_id = self.add_channel(topic, Kind::Trajectory, &metadata)?;
+        let channel_id = self.add_kind_channel(topic, Kind::Trajectory, &metadata)?;
         let mut buf = Vec::new();
         for (index, (&t, values)) in trajectory
             .times()
@@ -499,12 +571,12 @@ impl<W: Write + Seek> McapWriter<W> {
     /// be empty; missing markers are omitted from their frame).
     pub fn write_markers(&mut self, topic: &str, markers: &MarkerSet) -> Result<()> {
         self.check_topic(topic)?;
-        let mut metadata = self.base_metadata(Kind::Markers);
+        let mut metadata = self.base_metadata(Kind::Markers.name());
         metadata.insert(
             KEY_MARKER_NAMES.into(),
             serde_json::to_string(markers.names())?,
         );
-        let channel_id = self.add_channel(topic, Kind::Markers, &metadata)?;
+        let channel_id = self.add_kind_channel(topic, Kind::Markers, &metadata)?;
         let mut buf = Vec::new();
         for (index, &t) in markers.times().iter().enumerate() {
             let frame = markers.frame(index).unwrap_or(&[]);
@@ -536,13 +608,77 @@ impl<W: Write + Seek> McapWriter<W> {
     /// gives a channel without messages).
     pub fn write_labels(&mut self, topic: &str, labels: &LabelSequence) -> Result<()> {
         self.check_topic(topic)?;
-        let metadata = self.base_metadata(Kind::Labels);
-        let channel_id = self.add_channel(topic, Kind::Labels, &metadata)?;
+        let metadata = self.base_metadata(Kind::Labels.name());
+        let channel_id = self.add_kind_channel(topic, Kind::Labels, &metadata)?;
         let mut buf = Vec::new();
         for (index, (&t, label)) in labels.times().iter().zip(labels.labels()).enumerate() {
             buf.clear();
             serde_json::to_writer(&mut buf, &LabelMessage { t, label })?;
             self.write_message(channel_id, index, t, &buf)?;
+        }
+        Ok(())
+    }
+
+    /// Writes `messages` to `topic`: one message per `(t, item)`, of a caller-defined type
+    /// (see [*Caller-defined messages*](self#caller-defined-messages)).
+    ///
+    /// Each message is `item`'s JSON object with the time stamp `t` (s) added as its first
+    /// field: `{"t": <t>, ...fields of item}`. The channel's schema is `schema_name` with
+    /// the JSON Schema text `schema` (encoding `jsonschema`; stored as given, messages are
+    /// not validated against it); [`McapReader::read_messages`] reads the stream back. An
+    /// empty slice gives a channel without messages.
+    ///
+    /// Everything is checked before anything is written, so on these errors the file is
+    /// unchanged and `topic` is still free:
+    ///
+    /// * [`Error::Empty`] for an empty topic or schema name, [`Error::DuplicateName`] for a
+    ///   topic written before;
+    /// * [`Error::MalformedContent`] (naming the topic) for a schema name starting with
+    ///   `oac.` (reserved for the built-in kinds), a `schema` that is not a JSON object,
+    ///   and an item that fails to serialize, does not serialize to a JSON object, has a
+    ///   field `t` of its own or a repeated key (the message index is named);
+    /// * [`Error::NonFinite`] and [`Error::NonMonotonicTime`] unless the time stamps are
+    ///   finite and strictly increasing.
+    pub fn write_messages<T: Serialize>(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+        messages: &[(f64, T)],
+    ) -> Result<()> {
+        self.check_topic(topic)?;
+        check_message_schema(topic, schema_name, schema)?;
+        let mut previous = None;
+        for (index, &(t, _)) in messages.iter().enumerate() {
+            if !t.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "time stamps",
+                    index,
+                    value: t,
+                });
+            }
+            if let Some(previous) = previous.filter(|&p| t <= p) {
+                return Err(Error::NonMonotonicTime {
+                    index,
+                    previous,
+                    value: t,
+                });
+            }
+            previous = Some(t);
+        }
+        // Encode every message once to check it, so a bad one leaves no partial topic; the
+        // second pass encodes it again to write it (no buffering of the whole topic).
+        let mut buf = Vec::new();
+        for (index, (t, item)) in messages.iter().enumerate() {
+            encode_message(&mut buf, *t, item)
+                .map_err(|reason| malformed(topic, format!("message {index}: {reason}")))?;
+        }
+        let metadata = self.base_metadata(KIND_MESSAGES);
+        let channel_id = self.add_channel(topic, schema_name, schema, &metadata)?;
+        for (index, (t, item)) in messages.iter().enumerate() {
+            encode_message(&mut buf, *t, item)
+                .map_err(|reason| malformed(topic, format!("message {index}: {reason}")))?;
+            self.write_message(channel_id, index, *t, &buf)?;
         }
         Ok(())
     }
@@ -584,28 +720,34 @@ impl<W: Write + Seek> McapWriter<W> {
         Ok(())
     }
 
-    fn base_metadata(&self, kind: Kind) -> BTreeMap<String, String> {
+    fn base_metadata(&self, kind: &str) -> BTreeMap<String, String> {
         BTreeMap::from([
-            (KEY_KIND.to_owned(), kind.name().to_owned()),
+            (KEY_KIND.to_owned(), kind.to_owned()),
             (KEY_FORMAT.to_owned(), FORMAT_VERSION.to_owned()),
             // `{}` of an f64 prints the shortest string that parses back to it.
             (KEY_ORIGIN.to_owned(), format!("{}", self.time_origin_s)),
         ])
     }
 
-    fn add_channel(
+    fn add_kind_channel(
         &mut self,
         topic: &str,
         kind: Kind,
         metadata: &BTreeMap<String, String>,
     ) -> Result<u16> {
+        self.add_channel(topic, kind.schema_name(), kind.schema(), metadata)
+    }
+
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &str,
+        metadata: &BTreeMap<String, String>,
+    ) -> Result<u16> {
         let mcap = self.mcap_mut();
         let added = mcap
-            .add_schema(
-                kind.schema_name(),
-                SCHEMA_ENCODING,
-                kind.schema().as_bytes(),
-            )
+            .add_schema(schema_name, SCHEMA_ENCODING, schema.as_bytes())
             .and_then(|schema_id| mcap.add_channel(schema_id, topic, MESSAGE_ENCODING, metadata));
         let channel_id = added.map_err(|e| mcap_error(self.target.as_ref(), e))?;
         self.topics.insert(topic.to_owned());
@@ -677,6 +819,177 @@ impl<W: Write + Seek> fmt::Debug for McapWriter<W> {
 fn first_duplicate<'a>(names: &[&'a str]) -> Option<&'a str> {
     let mut seen = BTreeSet::new();
     names.iter().copied().find(|&n| !seen.insert(n))
+}
+
+/// Checks the schema name and JSON Schema text of a stream of caller-defined messages.
+fn check_message_schema(topic: &str, schema_name: &str, schema: &str) -> Result<()> {
+    if schema_name.is_empty() {
+        return Err(Error::Empty {
+            what: "MCAP schema name",
+        });
+    }
+    if schema_name.starts_with(RESERVED_SCHEMA_PREFIX) {
+        return Err(malformed(
+            topic,
+            format!(
+                "schema name {schema_name:?}: names starting with {RESERVED_SCHEMA_PREFIX:?} \
+                 are reserved for oac's built-in kinds"
+            ),
+        ));
+    }
+    parse_object(schema.as_bytes()).map_err(|reason| {
+        malformed(
+            topic,
+            format!("the JSON Schema of {schema_name:?}: {reason}"),
+        )
+    })?;
+    Ok(())
+}
+
+/// Encodes `{"t": <t>, ...fields of item}` into `buf` (cleared first), checking that
+/// `item` serializes to a JSON object without a field `t` and without repeated keys (so
+/// the reader accepts the message). The error is the reason, without topic or index.
+fn encode_message<T: Serialize>(
+    buf: &mut Vec<u8>,
+    t: f64,
+    item: &T,
+) -> std::result::Result<(), String> {
+    buf.clear();
+    buf.extend_from_slice(b"{\"t\":");
+    serde_json::to_writer(&mut *buf, &t).map_err(|e| e.to_string())?;
+    let start = buf.len();
+    serde_json::to_writer(&mut *buf, item).map_err(|e| format!("cannot serialize it: {e}"))?;
+    let body = buf.get(start..).unwrap_or_default();
+    if body.first() != Some(&b'{') {
+        return Err(format!(
+            "it serializes to `{}`, not to a JSON object",
+            json_excerpt(body)
+        ));
+    }
+    let mut de = serde_json::Deserializer::from_slice(body);
+    de.deserialize_any(CheckVisitor { top: true })
+        .and_then(|()| de.end())
+        .map_err(|e| format!("its JSON {e}"))?;
+    if body == b"{}" {
+        buf.truncate(start);
+        buf.push(b'}');
+    } else if let Some(open) = buf.get_mut(start) {
+        // `{"t":<t>` + `{...}` becomes `{"t":<t>,...}`.
+        *open = b',';
+    }
+    Ok(())
+}
+
+/// The start of a JSON text, for error messages.
+fn json_excerpt(json: &[u8]) -> String {
+    const MAX: usize = 60;
+    let mut text = String::from_utf8_lossy(json.get(..MAX).unwrap_or(json)).into_owned();
+    if json.len() > MAX {
+        text.push('…');
+    }
+    text
+}
+
+/// Walks a JSON value without building it, failing on a repeated key in any object and,
+/// at the top level (`top`), on a field `t`.
+struct CheckVisitor {
+    top: bool,
+}
+
+/// A value below the top level, walked by [`CheckVisitor`].
+struct Checked;
+
+impl<'de> Deserialize<'de> for Checked {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(CheckVisitor { top: false })
+            .map(|()| Checked)
+    }
+}
+
+/// An object key, borrowed from the JSON text unless it has escapes.
+struct Key<'de>(Cow<'de, str>);
+
+impl<'de> Deserialize<'de> for Key<'de> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_str(KeyVisitor)
+    }
+}
+
+/// Builds a [`Key`].
+struct KeyVisitor;
+
+impl<'de> Visitor<'de> for KeyVisitor {
+    type Value = Key<'de>;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("an object key")
+    }
+
+    fn visit_borrowed_str<E>(self, s: &'de str) -> std::result::Result<Key<'de>, E> {
+        Ok(Key(Cow::Borrowed(s)))
+    }
+
+    fn visit_str<E>(self, s: &str) -> std::result::Result<Key<'de>, E> {
+        Ok(Key(Cow::Owned(s.to_owned())))
+    }
+
+    fn visit_string<E>(self, s: String) -> std::result::Result<Key<'de>, E> {
+        Ok(Key(Cow::Owned(s)))
+    }
+}
+
+impl<'de> Visitor<'de> for CheckVisitor {
+    type Value = ();
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_unit<E>(self) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_str<E>(self, _: &str) -> std::result::Result<(), E> {
+        Ok(())
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<(), A::Error> {
+        while seq.next_element::<Checked>()?.is_some() {}
+        Ok(())
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<(), A::Error> {
+        let mut keys = BTreeSet::new();
+        while let Some(Key(key)) = map.next_key::<Key<'de>>()? {
+            if self.top && key == TIME_FIELD {
+                return Err(de::Error::custom(format_args!(
+                    "has a field {TIME_FIELD:?} of its own (the time stamp goes there)"
+                )));
+            }
+            if keys.contains(&key) {
+                return Err(de::Error::custom(format_args!("repeats the key {key:?}")));
+            }
+            keys.insert(key);
+            map.next_value::<Checked>()?;
+        }
+        Ok(())
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -751,8 +1064,8 @@ impl McapReader {
             .collect()
     }
 
-    /// The `oac_kind` of `topic` (`"trajectory"`, `"markers"`, `"labels"`), or `None` for a
-    /// channel that oac did not write.
+    /// The `oac_kind` of `topic` (`"trajectory"`, `"markers"`, `"labels"`, `"messages"`), or
+    /// `None` for a channel that oac did not write.
     pub fn kind(&self, topic: &str) -> Result<Option<&str>> {
         Ok(self
             .channel(topic)?
@@ -858,6 +1171,31 @@ impl McapReader {
         })
     }
 
+    /// The caller-defined messages on `topic` (written by [`McapWriter::write_messages`]),
+    /// in file order, with their time stamps (s).
+    ///
+    /// The channel must have `oac_kind` `messages` and the schema name `schema_name`. Each
+    /// message's field `t` (a number; strictly increasing over the topic) is taken out and
+    /// the rest of the object deserialized into `T`. Errors are
+    /// [`Error::MissingTopic`], or [`Error::MalformedContent`] naming the topic (and the
+    /// message index for a bad message).
+    pub fn read_messages<T: DeserializeOwned>(
+        &self,
+        topic: &str,
+        schema_name: &str,
+    ) -> Result<Vec<(f64, T)>> {
+        let c = self.checked_channel(topic, KIND_MESSAGES, schema_name)?;
+        let mut out = Vec::with_capacity(c.messages.len());
+        let mut previous = None;
+        for (index, m) in c.messages.iter().enumerate() {
+            let (t, item) = decode_stamped(&m.data, previous)
+                .map_err(|reason| message_error(topic, index, m, &reason))?;
+            previous = Some(t);
+            out.push((t, item));
+        }
+        Ok(out)
+    }
+
     /// The only channel on `topic`.
     fn channel(&self, topic: &str) -> Result<&StoredChannel> {
         let mut matching = self.channels.iter().filter(|c| c.channel.topic == topic);
@@ -877,16 +1215,25 @@ impl McapReader {
 
     /// The channel on `topic`, checked to hold `kind`.
     fn typed_channel(&self, topic: &str, kind: Kind) -> Result<&StoredChannel> {
+        self.checked_channel(topic, kind.name(), kind.schema_name())
+    }
+
+    /// The channel on `topic`, checked to have `oac_kind` `kind`, the supported
+    /// `oac_format`, JSON messages and the `jsonschema` schema `schema_name`.
+    fn checked_channel(
+        &self,
+        topic: &str,
+        kind: &str,
+        schema_name: &str,
+    ) -> Result<&StoredChannel> {
         let c = self.channel(topic)?;
         let ch = &c.channel;
         let found_kind = ch.metadata.get(KEY_KIND).map(String::as_str);
-        if found_kind != Some(kind.name()) {
+        if found_kind != Some(kind) {
             return Err(malformed(
                 topic,
                 format!(
-                    "expected {} data (oac_kind {:?}), the channel has oac_kind {found_kind:?}",
-                    kind.name(),
-                    kind.name()
+                    "expected {kind} data (oac_kind {kind:?}), the channel has oac_kind {found_kind:?}"
                 ),
             ));
         }
@@ -907,22 +1254,17 @@ impl McapReader {
             ));
         }
         match &ch.schema {
-            Some(s) if s.name == kind.schema_name() && s.encoding == SCHEMA_ENCODING => Ok(c),
+            Some(s) if s.name == schema_name && s.encoding == SCHEMA_ENCODING => Ok(c),
             Some(s) => Err(malformed(
                 topic,
                 format!(
-                    "schema {:?} ({:?}), expected {:?} ({SCHEMA_ENCODING:?})",
-                    s.name,
-                    s.encoding,
-                    kind.schema_name()
+                    "schema {:?} ({:?}), expected {schema_name:?} ({SCHEMA_ENCODING:?})",
+                    s.name, s.encoding,
                 ),
             )),
             None => Err(malformed(
                 topic,
-                format!(
-                    "the channel has no schema, expected {:?}",
-                    kind.schema_name()
-                ),
+                format!("the channel has no schema, expected {schema_name:?}"),
             )),
         }
     }
@@ -1032,6 +1374,26 @@ fn decode_label(data: &[u8]) -> Decoded<(f64, String)> {
     let t = number_field(&obj, "t")?;
     let label = string_field(&obj, "label")?.to_owned();
     Ok((t, label))
+}
+
+/// Decodes one caller-defined message: takes out its time stamp `t`, which must follow
+/// `previous`, and deserializes the other fields into `T`.
+fn decode_stamped<T: DeserializeOwned>(data: &[u8], previous: Option<f64>) -> Decoded<(f64, T)> {
+    let mut obj = parse_object(data)?;
+    let t = number_field(&obj, TIME_FIELD)?;
+    if !t.is_finite() {
+        return Err(format!("{TIME_FIELD:?} = {t} is not finite"));
+    }
+    if let Some(previous) = previous.filter(|&p| !(t > p)) {
+        return Err(format!(
+            "{TIME_FIELD:?} = {t} s does not follow {previous} s (time stamps must increase strictly)"
+        ));
+    }
+    obj.remove(TIME_FIELD);
+    let item = serde_json::from_value(Value::Object(obj)).map_err(|e| {
+        format!("the fields besides {TIME_FIELD:?} do not match the message type: {e}")
+    })?;
+    Ok((t, item))
 }
 
 /// A JSON array of strings (metadata `channel_names`, `marker_names`).
