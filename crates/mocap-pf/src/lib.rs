@@ -1,13 +1,21 @@
 #![doc = include_str!("../README.md")]
 
-/// Errors of `mocap-pf`.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum Error {
-    /// An error from `oac-core` (input validation, geometry, files).
-    #[error(transparent)]
-    Core(#[from] oac_core::Error),
-}
+pub mod blobs;
+pub mod cue_study;
+pub mod cues;
+pub mod error;
+pub mod filter;
+pub mod image;
+pub mod model;
 
-/// `Result` with this crate's [`Error`].
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub use blobs::{
+    BlobExtractor, BlobParams, BlobTracker, BodyPart, StereoBlobParams, StereoBlobTracker,
+};
+pub use cues::{CueParams, EdgeForm, MapRef};
+pub use error::{Error, Result};
+pub use filter::{
+    CueSet, Estimate, FilterParams, NoiseParams, Observation, ParticleFilter, Prior,
+    ViewObservation,
+};
+pub use image::{FloatImage, GrayImage, HsvImage, HsvInterval, Pipeline, PipelineParams, RgbImage};
+pub use model::{CameraView, UpperBody};

@@ -1,0 +1,1534 @@
+//! Skin-colour blobs: the hands and the head as three natural markers (paper §III-C, §IV).
+//!
+//! The pipeline of §IV after skin segmentation, per stereo pair:
+//!
+//! 1. [`BlobExtractor`]: connected components (8-connectivity) of each binary skin mask,
+//!    with area, bounding box, centroid and second moments, specks below
+//!    [`BlobParams::min_area`] dropped.
+//! 2. [`BlobTracker`], one per camera: a constant-velocity model of each blob's centroid
+//!    in the image that carries blobs through occlusions (state
+//!    [`TrackState::Predicted`]) and through merges of two blobs into one
+//!    ([`TrackState::Merged`]): "the state of the affected blobs from the last image is
+//!    propagated to the current image, predicting their current position by using the
+//!    linear motion model".
+//! 3. [`match_stereo`]: left/right matching "taking into account their size, the ratio
+//!    between the height and width of the bounding box, and the epipolar geometry", which
+//!    discards background regions seen in one view only or off the epipolar line.
+//! 4. [`triangulate`]: midpoint triangulation of matched centroids (oac-core).
+//! 5. Identity ([`assign_head_and_hands`], kept over frames by track ids in
+//!    [`StereoBlobTracker`]), giving the 3-D vectors `c_1, c_2, c_3` (left hand, right
+//!    hand, head) of the distance cue `p_d` (§III-D); `None` where the paper sets
+//!    `c_i = 0`.
+//!
+//! Image coordinates follow the house convention: x right, y down, pixel `(0, 0)` is the
+//! centre of the top-left pixel. Image velocities are in pixels per frame. Centroids are
+//! observed (distorted) pixels; stereo matching and triangulation undistort the centroid
+//! (not every pixel), which is exact for distortion-free cameras.
+//!
+//! Allocation: [`BlobExtractor::extract`] allocates nothing after the first frame of a
+//! given size (unless a frame has more components than any before it);
+//! [`BlobTracker::update`] reuses its buffers except in the greedy fallback above
+//! [`BRUTE_FORCE_MAX`]; [`match_stereo`] and [`StereoBlobTracker`] allocate a few
+//! vectors of blob count length per frame.
+
+use nalgebra::{Matrix2, Point2, Point3, Vector2};
+use oac_core::StereoRig;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Largest number of rows and of columns for which [`match_stereo`] and the tracker's
+/// association search all one-to-one assignments; beyond it they are greedy by cost.
+pub const BRUTE_FORCE_MAX: usize = 6;
+
+// ---------------------------------------------------------------------------------------
+// Connected components
+// ---------------------------------------------------------------------------------------
+
+/// Settings of [`BlobExtractor::extract`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BlobParams {
+    /// Components with fewer pixels than this are noise specks and are dropped
+    /// (0 and 1 keep everything). Default 10 (for 320 × 240 images).
+    pub min_area: usize,
+}
+
+impl Default for BlobParams {
+    fn default() -> Self {
+        BlobParams { min_area: 10 }
+    }
+}
+
+/// One connected component of a skin mask.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Blob {
+    /// Number of pixels.
+    pub area: usize,
+    /// Bounding box `(x0, y0, x1, y1)`, inclusive pixel indices.
+    pub bbox: (usize, usize, usize, usize),
+    /// Mean of the pixel centres (px; `(0, 0)` is the top-left pixel's centre).
+    pub centroid: Point2<f64>,
+    /// Covariance of the pixel centres about the centroid (px²): `[[μ20, μ11], [μ11,
+    /// μ02]] / area`, the blob's second central moments per pixel. A single pixel has
+    /// zero covariance (pixels are treated as points).
+    pub covariance: Matrix2<f64>,
+}
+
+impl Blob {
+    /// Bounding-box width `x1 - x0 + 1` (px).
+    pub fn width(&self) -> usize {
+        self.bbox.2.saturating_sub(self.bbox.0) + 1
+    }
+
+    /// Bounding-box height `y1 - y0 + 1` (px).
+    pub fn height(&self) -> usize {
+        self.bbox.3.saturating_sub(self.bbox.1) + 1
+    }
+
+    /// Bounding-box aspect ratio height / width.
+    pub fn aspect_ratio(&self) -> f64 {
+        self.height() as f64 / self.width() as f64
+    }
+
+    /// `true` when the point lies in the bounding box grown by `margin_px` on each side
+    /// (pixel centres at integers, so the box covers `[x0 - 0.5, x1 + 0.5]` before the
+    /// margin).
+    pub fn bbox_contains(&self, p: &Point2<f64>, margin_px: f64) -> bool {
+        let (x0, y0, x1, y1) = self.bbox;
+        let m = 0.5 + margin_px;
+        p.x >= x0 as f64 - m && p.x <= x1 as f64 + m && p.y >= y0 as f64 - m && p.y <= y1 as f64 + m
+    }
+}
+
+/// Running sums of one component during labelling.
+#[derive(Debug, Clone, Copy)]
+struct Accum {
+    /// Rank of the component's first pixel in raster order (its root label's order).
+    order: u32,
+    area: u64,
+    sx: u64,
+    sy: u64,
+    // Second-order sums in u128: below n · width² < 2^96.
+    sxx: u128,
+    sxy: u128,
+    syy: u128,
+    x0: usize,
+    y0: usize,
+    x1: usize,
+    y1: usize,
+}
+
+impl Accum {
+    fn new(order: u32) -> Self {
+        Accum {
+            order,
+            area: 0,
+            sx: 0,
+            sy: 0,
+            sxx: 0,
+            sxy: 0,
+            syy: 0,
+            x0: usize::MAX,
+            y0: usize::MAX,
+            x1: 0,
+            y1: 0,
+        }
+    }
+
+    fn add(&mut self, x: usize, y: usize) {
+        let (xu, yu) = (x as u64, y as u64);
+        self.area += 1;
+        self.sx += xu;
+        self.sy += yu;
+        // x, y < 2^32, so each product fits u64.
+        self.sxx += u128::from(xu * xu);
+        self.sxy += u128::from(xu * yu);
+        self.syy += u128::from(yu * yu);
+        self.x0 = self.x0.min(x);
+        self.y0 = self.y0.min(y);
+        self.x1 = self.x1.max(x);
+        self.y1 = self.y1.max(y);
+    }
+
+    fn blob(&self) -> Blob {
+        // Exact integer sums: first order < n · width < 2^64, second order in u128.
+        let n = self.area as f64;
+        let cx = self.sx as f64 / n;
+        let cy = self.sy as f64 / n;
+        let cxx = (self.sxx as f64 / n - cx * cx).max(0.0);
+        let cyy = (self.syy as f64 / n - cy * cy).max(0.0);
+        let cxy = self.sxy as f64 / n - cx * cy;
+        Blob {
+            area: self.area as usize,
+            bbox: (self.x0, self.y0, self.x1, self.y1),
+            centroid: Point2::new(cx, cy),
+            covariance: Matrix2::new(cxx, cxy, cxy, cyy),
+        }
+    }
+}
+
+/// Root of a provisional label, with path halving.
+fn find(parent: &mut [u32], mut a: u32) -> u32 {
+    while parent[a as usize] != a {
+        let grand = parent[parent[a as usize] as usize];
+        parent[a as usize] = grand;
+        a = grand;
+    }
+    a
+}
+
+/// Joins the sets of two labels; the smaller root becomes the root, so a component's
+/// root is always its first label in raster order.
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let ra = find(parent, a);
+    let rb = find(parent, b);
+    if ra != rb {
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        parent[hi as usize] = lo;
+    }
+}
+
+/// Connected-component labelling of binary masks with 8-connectivity (two passes with a
+/// union-find of provisional labels).
+///
+/// The extractor owns its buffers (label image, union-find, sums, output): after the
+/// first frame of a given size, [`BlobExtractor::extract`] allocates nothing unless a
+/// frame has more components than any before it.
+#[derive(Debug, Clone, Default)]
+pub struct BlobExtractor {
+    labels: Vec<u32>,
+    parent: Vec<u32>,
+    remap: Vec<u32>,
+    rank: Vec<u32>,
+    acc: Vec<Accum>,
+    blobs: Vec<Blob>,
+    width: usize,
+    height: usize,
+}
+
+impl BlobExtractor {
+    /// An extractor with empty buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The blobs of a row-major mask (`mask[y * width + x]`, nonzero = skin), sorted by
+    /// area, largest first; equal areas in the raster order of their first pixel (the
+    /// topmost, then leftmost). Components smaller than `params.min_area` are dropped.
+    ///
+    /// Errors: zero width or height ([`Error::Empty`]); `mask.len() != width * height`
+    /// ([`Error::DimensionMismatch`]); 2³² - 1 pixels or more
+    /// ([`Error::InvalidParameter`]).
+    pub fn extract(
+        &mut self,
+        mask: &[u8],
+        width: usize,
+        height: usize,
+        params: &BlobParams,
+    ) -> Result<&[Blob]> {
+        if width == 0 || height == 0 {
+            return Err(Error::Empty {
+                what: "blob mask (zero width or height)",
+            });
+        }
+        let n = width
+            .checked_mul(height)
+            .filter(|&n| n < u32::MAX as usize)
+            .ok_or(Error::InvalidParameter {
+                name: "blob mask width × height",
+                value: width as f64 * height as f64,
+                reason: "the mask must have fewer than 2^32 - 1 pixels",
+            })?;
+        if mask.len() != n {
+            return Err(Error::DimensionMismatch {
+                what: "blob mask length (width × height)",
+                expected: n,
+                got: mask.len(),
+            });
+        }
+        self.width = width;
+        self.height = height;
+        self.labels.clear();
+        self.labels.resize(n, 0);
+        self.parent.clear();
+        self.parent.push(0); // label 0: background
+
+        // Pass 1: provisional labels. Of the already visited 8-neighbours W, NW, N, NE:
+        // if N is skin, the others (when skin) are already joined to it (W was joined
+        // to its NE = N, NW and NE are horizontal neighbours of N), so N's label is
+        // taken as is. Otherwise W and NW are vertical neighbours (joined already), and
+        // only NE may need a union with them.
+        for y in 0..height {
+            let row = y * width;
+            for x in 0..width {
+                let i = row + x;
+                if mask[i] == 0 {
+                    continue;
+                }
+                let west = if x > 0 { self.labels[i - 1] } else { 0 };
+                let mut label = west;
+                if y > 0 {
+                    let up = i - width;
+                    let north = self.labels[up];
+                    if north != 0 {
+                        label = north;
+                    } else {
+                        let nw = if x > 0 { self.labels[up - 1] } else { 0 };
+                        let ne = if x + 1 < width {
+                            self.labels[up + 1]
+                        } else {
+                            0
+                        };
+                        let left_side = if west != 0 { west } else { nw };
+                        if ne != 0 {
+                            if left_side != 0 {
+                                union(&mut self.parent, left_side, ne);
+                            }
+                            label = ne;
+                        } else {
+                            label = left_side;
+                        }
+                    }
+                }
+                if label == 0 {
+                    // At most one new label per pixel: fits u32 as n < 2^32 - 1.
+                    label = self.parent.len() as u32;
+                    self.parent.push(label);
+                }
+                self.labels[i] = label;
+            }
+        }
+
+        // Resolve roots in label order (a root is smaller than its members), giving the
+        // components compact indices in the raster order of their first pixels.
+        let n_labels = self.parent.len();
+        self.remap.clear();
+        self.remap.resize(n_labels, 0);
+        self.acc.clear();
+        for l in 1..n_labels as u32 {
+            let r = find(&mut self.parent, l);
+            if r == l {
+                self.remap[l as usize] = self.acc.len() as u32;
+                self.acc.push(Accum::new(self.acc.len() as u32));
+            } else {
+                self.remap[l as usize] = self.remap[r as usize];
+            }
+        }
+        let n_components = self.acc.len();
+
+        // Pass 2: sums per component.
+        for y in 0..height {
+            let row = y * width;
+            for x in 0..width {
+                let l = self.labels[row + x];
+                if l != 0 {
+                    self.acc[self.remap[l as usize] as usize].add(x, y);
+                }
+            }
+        }
+
+        let min_area = params.min_area as u64;
+        self.acc.retain(|a| a.area >= min_area);
+        self.acc
+            .sort_unstable_by(|a, b| b.area.cmp(&a.area).then(a.order.cmp(&b.order)));
+
+        // Pass 3: label image with the output order (k + 1 for blobs[k], 0 otherwise).
+        self.rank.clear();
+        self.rank.resize(n_components, 0);
+        for (k, a) in self.acc.iter().enumerate() {
+            self.rank[a.order as usize] = k as u32 + 1;
+        }
+        for l in self.labels.iter_mut() {
+            if *l != 0 {
+                *l = self.rank[self.remap[*l as usize] as usize];
+            }
+        }
+
+        self.blobs.clear();
+        self.blobs.extend(self.acc.iter().map(Accum::blob));
+        Ok(&self.blobs)
+    }
+
+    /// The blobs of the last [`BlobExtractor::extract`].
+    pub fn blobs(&self) -> &[Blob] {
+        &self.blobs
+    }
+
+    /// The label image of the last extraction, row-major: `k + 1` for a pixel of
+    /// `blobs()[k]`, 0 for background and dropped specks.
+    pub fn labels(&self) -> &[u32] {
+        &self.labels
+    }
+
+    /// `(width, height)` of the last extracted mask.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// One-to-one assignment for small problems
+// ---------------------------------------------------------------------------------------
+
+/// One-to-one assignment of `rows` to `cols` for a row-major cost matrix whose
+/// inadmissible entries are `f64::INFINITY` (admissible ones finite and ≥ 0).
+///
+/// Up to [`BRUTE_FORCE_MAX`] rows and columns: the lexicographic optimum, most pairs
+/// first, then least total cost (exhaustive search with bounds; among equal optima the
+/// first in the order "row 0 takes the lowest column first"). Larger: greedy, pairs in
+/// increasing cost (ties by row, then column), each taken when both ends are free.
+/// Output pairs are sorted by row.
+fn assign_one_to_one(cost: &[f64], rows: usize, cols: usize, out: &mut Vec<(usize, usize)>) {
+    out.clear();
+    if rows == 0 || cols == 0 {
+        return;
+    }
+    if rows <= BRUTE_FORCE_MAX && cols <= BRUTE_FORCE_MAX {
+        let mut s = Search {
+            cost,
+            rows,
+            cols,
+            cur: [NONE; BRUTE_FORCE_MAX],
+            best: [NONE; BRUTE_FORCE_MAX],
+            best_count: 0,
+            best_cost: 0.0,
+        };
+        s.dfs(0, 0, 0, 0.0);
+        for (r, &c) in s.best.iter().enumerate().take(rows) {
+            if c != NONE {
+                out.push((r, c));
+            }
+        }
+    } else {
+        let mut cand: Vec<(f64, usize, usize)> = Vec::new();
+        for r in 0..rows {
+            for c in 0..cols {
+                let v = cost[r * cols + c];
+                if v.is_finite() {
+                    cand.push((v, r, c));
+                }
+            }
+        }
+        cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut row_used = vec![false; rows];
+        let mut col_used = vec![false; cols];
+        for (_, r, c) in cand {
+            if !row_used[r] && !col_used[c] {
+                row_used[r] = true;
+                col_used[c] = true;
+                out.push((r, c));
+            }
+        }
+        out.sort_unstable();
+    }
+}
+
+const NONE: usize = usize::MAX;
+
+struct Search<'a> {
+    cost: &'a [f64],
+    rows: usize,
+    cols: usize,
+    cur: [usize; BRUTE_FORCE_MAX],
+    best: [usize; BRUTE_FORCE_MAX],
+    best_count: usize,
+    best_cost: f64,
+}
+
+impl Search<'_> {
+    fn dfs(&mut self, r: usize, used: u32, count: usize, total: f64) {
+        if r == self.rows {
+            if count > self.best_count || (count == self.best_count && total < self.best_cost) {
+                self.best_count = count;
+                self.best_cost = total;
+                self.best = self.cur;
+            }
+            return;
+        }
+        // Bound (costs are ≥ 0): stop when even matching every remaining row cannot
+        // beat the best on count, or can only tie it on count at no lower cost.
+        let reachable = count + (self.rows - r);
+        if reachable < self.best_count || (reachable == self.best_count && total >= self.best_cost)
+        {
+            return;
+        }
+        for c in 0..self.cols {
+            let v = self.cost[r * self.cols + c];
+            if used & (1 << c) == 0 && v.is_finite() {
+                self.cur[r] = c;
+                self.dfs(r + 1, used | (1 << c), count + 1, total + v);
+            }
+        }
+        self.cur[r] = NONE;
+        self.dfs(r + 1, used, count, total);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Per-camera tracking
+// ---------------------------------------------------------------------------------------
+
+/// Settings of [`BlobTracker`]; checked by [`TrackerParams::check`] (called by
+/// [`BlobTracker::new`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackerParams {
+    /// Association gate (px): a detection farther than this from a track's predicted
+    /// centroid cannot be its detection. Default 25 px.
+    pub gate_px: f64,
+    /// Growth of the gate per frame since the track's last own measurement (px/frame):
+    /// the gate is `gate_px + gate_growth_px · unmeasured`. Default 5 px.
+    pub gate_growth_px: f64,
+    /// A track with no detection at all keeps its predicted state for up to this many
+    /// consecutive frames and is deleted at the next one. Default 10 (0.4 s at 25 Hz).
+    pub max_missed: usize,
+    /// Velocity smoothing α ∈ (0, 1]: on a measurement `z` after `k` frames since the
+    /// last one at `p`, `v ← (1 - α) v + α (z - p) / k`. The second measurement of a
+    /// track sets `v = (z - p) / k` outright. 1 = no smoothing. Default 0.5.
+    pub velocity_smoothing: f64,
+    /// Relative tolerance of the merge area test: a blob is the merge of tracks whose
+    /// areas sum to `A` when `|area - A| ≤ tol · A`; a track that was merged stays
+    /// merged while its detection's area exceeds `(1 + tol)` times its own. Default 0.35.
+    pub merge_area_tolerance: f64,
+    /// Margin (px) added around a blob's bounding box in the merge containment test.
+    /// Default 2 px.
+    pub merge_margin_px: f64,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        TrackerParams {
+            gate_px: 25.0,
+            gate_growth_px: 5.0,
+            max_missed: 10,
+            velocity_smoothing: 0.5,
+            merge_area_tolerance: 0.35,
+            merge_margin_px: 2.0,
+        }
+    }
+}
+
+impl TrackerParams {
+    /// [`Error::InvalidParameter`] unless the gate is finite and positive, its growth,
+    /// the tolerance and the margin finite and ≥ 0, and the smoothing in (0, 1].
+    pub fn check(&self) -> Result<()> {
+        let finite_nonneg = |name, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be finite and non-negative",
+                })
+            }
+        };
+        if !(self.gate_px.is_finite() && self.gate_px > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "gate_px",
+                value: self.gate_px,
+                reason: "must be finite and positive",
+            });
+        }
+        finite_nonneg("gate_growth_px", self.gate_growth_px)?;
+        finite_nonneg("merge_area_tolerance", self.merge_area_tolerance)?;
+        finite_nonneg("merge_margin_px", self.merge_margin_px)?;
+        if !(self.velocity_smoothing > 0.0 && self.velocity_smoothing <= 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "velocity_smoothing",
+                value: self.velocity_smoothing,
+                reason: "must lie in (0, 1]",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Where a track's state in the current frame comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum TrackState {
+    /// Updated from its own detection ([`Track::blob`]).
+    Measured,
+    /// No detection (occluded or missed): the constant-velocity prediction.
+    Predicted,
+    /// Inside a blob that several tracks fell together into ([`Track::blob`]): the
+    /// constant-velocity prediction, not the merged blob's centroid.
+    Merged,
+}
+
+/// One tracked blob of one camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Track {
+    /// Identity, unique within its tracker, increasing in creation order.
+    pub id: u64,
+    /// Source of this frame's state.
+    pub state: TrackState,
+    /// Centroid (px): the measured one when [`TrackState::Measured`], else predicted.
+    pub position: Point2<f64>,
+    /// Centroid velocity (px/frame).
+    pub velocity: Vector2<f64>,
+    /// Area (px) of the last own detection.
+    pub area: f64,
+    /// Bounding-box `(width, height)` (px) of the last own detection.
+    pub size: Vector2<f64>,
+    /// Index in this frame's blobs of its detection ([`TrackState::Measured`]) or of the
+    /// blob it is merged into ([`TrackState::Merged`]); `None` when predicted.
+    pub blob: Option<usize>,
+    /// Frames since creation (0 in the frame it was created).
+    pub age: usize,
+    /// Number of own measurements.
+    pub hits: usize,
+    /// Consecutive frames without any detection (occlusion); deletion above
+    /// [`TrackerParams::max_missed`]. A merge resets it: the merged blob is evidence.
+    pub missed: usize,
+    /// Consecutive frames without an own measurement (predicted or merged); the gate
+    /// grows with it.
+    pub unmeasured: usize,
+    /// Centroid of the last own measurement (px).
+    last_measured: Point2<f64>,
+}
+
+impl Track {
+    /// `true` when the state comes from the motion model (predicted or merged).
+    pub fn is_predicted(&self) -> bool {
+        self.state != TrackState::Measured
+    }
+
+    /// `true` when the track is inside a merged blob.
+    pub fn is_merged(&self) -> bool {
+        self.state == TrackState::Merged
+    }
+
+    /// Its observation for stereo matching: current centroid, last area and size.
+    pub fn observation(&self) -> BlobObservation {
+        BlobObservation {
+            centroid: self.position,
+            area: self.area,
+            width: self.size.x,
+            height: self.size.y,
+        }
+    }
+
+    fn new(id: u64, blob: &Blob, index: usize) -> Self {
+        Track {
+            id,
+            state: TrackState::Measured,
+            position: blob.centroid,
+            velocity: Vector2::zeros(),
+            area: blob.area as f64,
+            size: Vector2::new(blob.width() as f64, blob.height() as f64),
+            blob: Some(index),
+            age: 0,
+            hits: 1,
+            missed: 0,
+            unmeasured: 0,
+            last_measured: blob.centroid,
+        }
+    }
+}
+
+/// Multi-blob tracker of one camera with a constant-velocity model of each centroid.
+///
+/// Each [`BlobTracker::update`]:
+///
+/// 1. **Predict** every track: `x̂ = x + v`.
+/// 2. **Associate** detections to tracks one-to-one by the distance from the predicted
+///    centroid, inside the gate `gate_px + gate_growth_px · unmeasured`: the assignment
+///    with the most pairs, then the least summed distance, searched exhaustively up to
+///    [`BRUTE_FORCE_MAX`] tracks and detections, greedy by distance beyond.
+/// 3. **Merges.** A track left without a detection joins the nearest detection within
+///    its gate that is taken by other tracks when the detection's bounding box (grown by
+///    `merge_margin_px`) contains its prediction and theirs, or when the detection's
+///    area is within `merge_area_tolerance` of the sum of their areas (and larger than
+///    `1 + merge_area_tolerance` times the largest of the others). All tracks of such
+///    a blob become [`TrackState::Merged`] and keep their predicted states, so none of
+///    them jumps onto the merged centroid. A track that was merged in the previous frame
+///    stays merged while its detection is larger than `(1 + merge_area_tolerance)` times
+///    its own area (the partner may have left the gate meanwhile).
+/// 4. **Update** measured tracks: position = the detection's centroid, velocity
+///    smoothed with `velocity_smoothing` (see [`TrackerParams`]), area and size from
+///    the detection.
+/// 5. **Occlusion.** Tracks with no detection are [`TrackState::Predicted`]; after more
+///    than `max_missed` consecutive such frames they are deleted.
+/// 6. **Birth.** Each detection taken by no track starts a new track (velocity 0).
+#[derive(Debug, Clone)]
+pub struct BlobTracker {
+    params: TrackerParams,
+    tracks: Vec<Track>,
+    next_id: u64,
+    predicted: Vec<Point2<f64>>,
+    cost: Vec<f64>,
+    pairs: Vec<(usize, usize)>,
+    track_blob: Vec<Option<usize>>,
+    merged_into: Vec<Option<usize>>,
+    blob_taken: Vec<bool>,
+}
+
+impl BlobTracker {
+    /// A tracker with no tracks; fails with [`Error::InvalidParameter`] for bad settings.
+    pub fn new(params: TrackerParams) -> Result<Self> {
+        params.check()?;
+        Ok(BlobTracker {
+            params,
+            tracks: Vec::new(),
+            next_id: 0,
+            predicted: Vec::new(),
+            cost: Vec::new(),
+            pairs: Vec::new(),
+            track_blob: Vec::new(),
+            merged_into: Vec::new(),
+            blob_taken: Vec::new(),
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    /// The current tracks, in creation order.
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// The track with this id, if it still exists.
+    pub fn track(&self, id: u64) -> Option<&Track> {
+        self.tracks.iter().find(|t| t.id == id)
+    }
+
+    /// Drops all tracks (ids keep increasing).
+    pub fn reset(&mut self) {
+        self.tracks.clear();
+    }
+
+    /// Advances one frame with this frame's detections (see the type's documentation).
+    ///
+    /// Errors: a non-finite centroid ([`Error::NonFinite`], index of the blob); the
+    /// tracks are then left unchanged.
+    pub fn update(&mut self, blobs: &[Blob]) -> Result<()> {
+        for (j, b) in blobs.iter().enumerate() {
+            for v in [b.centroid.x, b.centroid.y] {
+                if !v.is_finite() {
+                    return Err(Error::NonFinite {
+                        what: "blob centroid",
+                        index: j,
+                        value: v,
+                    });
+                }
+            }
+        }
+        let p = self.params;
+        let (n, m) = (self.tracks.len(), blobs.len());
+
+        // 1. Predict.
+        self.predicted.clear();
+        self.predicted
+            .extend(self.tracks.iter().map(|t| t.position + t.velocity));
+
+        // 2. Gated distances and the one-to-one association.
+        self.cost.clear();
+        for (t, xp) in self.tracks.iter().zip(&self.predicted) {
+            let gate = p.gate_px + p.gate_growth_px * t.unmeasured as f64;
+            for b in blobs {
+                let d = (b.centroid - xp).norm();
+                self.cost.push(if d <= gate { d } else { f64::INFINITY });
+            }
+        }
+        assign_one_to_one(&self.cost, n, m, &mut self.pairs);
+        self.track_blob.clear();
+        self.track_blob.resize(n, None);
+        self.blob_taken.clear();
+        self.blob_taken.resize(m, false);
+        for &(i, j) in &self.pairs {
+            self.track_blob[i] = Some(j);
+            self.blob_taken[j] = true;
+        }
+
+        // 3. Merges: sticky ones first, then unmatched tracks joining taken blobs.
+        self.merged_into.clear();
+        self.merged_into.resize(n, None);
+        for &(i, j) in &self.pairs {
+            let t = &self.tracks[i];
+            if t.state == TrackState::Merged
+                && blobs[j].area as f64 > (1.0 + p.merge_area_tolerance) * t.area
+            {
+                self.merged_into[i] = Some(j);
+            }
+        }
+        for i in 0..n {
+            if self.track_blob[i].is_some() {
+                continue;
+            }
+            let gate = p.gate_px + p.gate_growth_px * self.tracks[i].unmeasured as f64;
+            let xp = self.predicted[i];
+            let mut best: Option<(f64, usize)> = None;
+            for (j, b) in blobs.iter().enumerate() {
+                if !self.blob_taken[j] {
+                    continue;
+                }
+                let d = (b.centroid - xp).norm();
+                if !(d <= gate) || best.is_some_and(|(bd, _)| bd <= d) {
+                    continue;
+                }
+                // The tracks already in blob j: its associated track and earlier joiners.
+                let mut area_sum = self.tracks[i].area;
+                let mut area_max: f64 = 0.0;
+                let mut all_inside = b.bbox_contains(&xp, p.merge_margin_px);
+                for k in 0..n {
+                    if k != i && (self.track_blob[k] == Some(j) || self.merged_into[k] == Some(j)) {
+                        area_sum += self.tracks[k].area;
+                        area_max = area_max.max(self.tracks[k].area);
+                        all_inside &= b.bbox_contains(&self.predicted[k], p.merge_margin_px);
+                    }
+                }
+                // Area ≈ the sum, and clearly larger than the blob's tracks were alone (else
+                // a small track vanishing next to a large unchanged blob would "merge").
+                let tol = p.merge_area_tolerance;
+                let a = b.area as f64;
+                let area_fits =
+                    (a - area_sum).abs() <= tol * area_sum && a > (1.0 + tol) * area_max;
+                if all_inside || area_fits {
+                    best = Some((d, j));
+                }
+            }
+            if let Some((_, j)) = best {
+                self.merged_into[i] = Some(j);
+                for k in 0..n {
+                    if self.track_blob[k] == Some(j) {
+                        self.merged_into[k] = Some(j);
+                    }
+                }
+            }
+        }
+
+        // 4.–5. State updates.
+        let alpha = p.velocity_smoothing;
+        for (i, t) in self.tracks.iter_mut().enumerate() {
+            t.age += 1;
+            let xp = self.predicted[i];
+            if let Some(j) = self.merged_into[i] {
+                t.state = TrackState::Merged;
+                t.position = xp;
+                t.blob = Some(j);
+                t.missed = 0;
+                t.unmeasured += 1;
+            } else if let Some(j) = self.track_blob[i] {
+                let b = &blobs[j];
+                let frames = (t.unmeasured + 1) as f64;
+                let v_obs = (b.centroid - t.last_measured) / frames;
+                t.velocity = if t.hits == 1 {
+                    v_obs
+                } else {
+                    t.velocity * (1.0 - alpha) + v_obs * alpha
+                };
+                t.state = TrackState::Measured;
+                t.position = b.centroid;
+                t.last_measured = b.centroid;
+                t.area = b.area as f64;
+                t.size = Vector2::new(b.width() as f64, b.height() as f64);
+                t.blob = Some(j);
+                t.hits += 1;
+                t.missed = 0;
+                t.unmeasured = 0;
+            } else {
+                t.state = TrackState::Predicted;
+                t.position = xp;
+                t.blob = None;
+                t.missed += 1;
+                t.unmeasured += 1;
+            }
+        }
+        let max_missed = p.max_missed;
+        self.tracks.retain(|t| t.missed <= max_missed);
+
+        // 6. Births.
+        for (j, b) in blobs.iter().enumerate() {
+            if !self.blob_taken[j] {
+                self.tracks.push(Track::new(self.next_id, b, j));
+                self.next_id += 1;
+            }
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Identity
+// ---------------------------------------------------------------------------------------
+
+/// The three natural markers, in the order of the paper's `c_1, c_2, c_3` (§III-D).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BodyPart {
+    /// The person's left hand (`c_1`).
+    LeftHand = 0,
+    /// The person's right hand (`c_2`).
+    RightHand = 1,
+    /// The head (`c_3`).
+    Head = 2,
+}
+
+impl BodyPart {
+    /// All parts in index order.
+    pub const ALL: [BodyPart; 3] = [BodyPart::LeftHand, BodyPart::RightHand, BodyPart::Head];
+
+    /// Index 0, 1, 2 into `[Option<Point3<f64>>; 3]` and `[usize; 3]` results.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Which candidates are `[left hand, right hand, head]` (indices into `candidates`), for
+/// initialisation: of the three largest candidates (equal areas by index), the head is
+/// the highest in the image (smallest centroid y); of the other two, the one further
+/// right in the image (larger x) is the person's **left** hand, because the person faces
+/// the camera, so their left appears on the image's right. `None` with fewer than three
+/// candidates.
+pub fn assign_head_and_hands(candidates: &[BlobObservation]) -> Option<[usize; 3]> {
+    if candidates.len() < 3 {
+        return None;
+    }
+    let mut top = [NONE; 3];
+    for (i, c) in candidates.iter().enumerate() {
+        // Insert into the three largest, keeping earlier indices first among equals.
+        let mut k = 3;
+        while k > 0 && (top[k - 1] == NONE || candidates[top[k - 1]].area < c.area) {
+            k -= 1;
+        }
+        if k < 3 {
+            for s in (k + 1..3).rev() {
+                top[s] = top[s - 1];
+            }
+            top[k] = i;
+        }
+    }
+    let head_slot = (0..3).min_by(|&a, &b| {
+        candidates[top[a]]
+            .centroid
+            .y
+            .total_cmp(&candidates[top[b]].centroid.y)
+            .then(top[a].cmp(&top[b]))
+    })?;
+    let head = top[head_slot];
+    let mut hands = top.iter().copied().filter(|&i| i != head);
+    let (a, b) = (hands.next()?, hands.next()?);
+    let (left, right) = if candidates[a].centroid.x >= candidates[b].centroid.x {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    Some([left, right, head])
+}
+
+// ---------------------------------------------------------------------------------------
+// Stereo matching and triangulation
+// ---------------------------------------------------------------------------------------
+
+/// What stereo matching needs of a blob of one view: centroid (observed pixel), area
+/// and bounding-box size.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BlobObservation {
+    /// Centroid, observed (distorted) pixel coordinates.
+    pub centroid: Point2<f64>,
+    /// Area (px, > 0).
+    pub area: f64,
+    /// Bounding-box width (px, > 0).
+    pub width: f64,
+    /// Bounding-box height (px, > 0).
+    pub height: f64,
+}
+
+impl From<&Blob> for BlobObservation {
+    fn from(b: &Blob) -> Self {
+        BlobObservation {
+            centroid: b.centroid,
+            area: b.area as f64,
+            width: b.width() as f64,
+            height: b.height() as f64,
+        }
+    }
+}
+
+impl From<&Track> for BlobObservation {
+    fn from(t: &Track) -> Self {
+        t.observation()
+    }
+}
+
+impl BlobObservation {
+    fn check(&self, index: usize, what: &'static str) -> Result<()> {
+        for v in [
+            self.centroid.x,
+            self.centroid.y,
+            self.area,
+            self.width,
+            self.height,
+        ] {
+            if !v.is_finite() {
+                return Err(Error::NonFinite {
+                    what,
+                    index,
+                    value: v,
+                });
+            }
+        }
+        if !(self.area > 0.0 && self.width > 0.0 && self.height > 0.0) {
+            return Err(Error::Degenerate {
+                what,
+                reason: "area and bounding-box size must be positive",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Settings of [`match_stereo`]; checked by [`StereoMatchParams::check`].
+///
+/// The cost of an admissible pair is
+/// `epipolar_weight · d / max_epipolar_px + area_weight · |A_l - A_r| / max(A_l, A_r)
+/// + aspect_weight · |ln(r_l / r_r)|`, with `d` the distance (px) of the right centroid
+/// from the epipolar line of the left one and `r = height / width` the aspect ratios.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StereoMatchParams {
+    /// Gate on the epipolar distance (px). Default 3 px.
+    pub max_epipolar_px: f64,
+    /// Gate on the area ratio larger / smaller (≥ 1; may be infinite). Default 2.
+    pub max_area_ratio: f64,
+    /// Weight of the normalised epipolar distance. Default 1.
+    pub epipolar_weight: f64,
+    /// Weight of the relative area difference. Default 1.
+    pub area_weight: f64,
+    /// Weight of the log aspect-ratio difference. Default 1.
+    pub aspect_weight: f64,
+}
+
+impl Default for StereoMatchParams {
+    fn default() -> Self {
+        StereoMatchParams {
+            max_epipolar_px: 3.0,
+            max_area_ratio: 2.0,
+            epipolar_weight: 1.0,
+            area_weight: 1.0,
+            aspect_weight: 1.0,
+        }
+    }
+}
+
+impl StereoMatchParams {
+    /// [`Error::InvalidParameter`] unless the epipolar gate is finite and positive, the
+    /// area-ratio gate ≥ 1 (infinity allowed) and the weights finite and ≥ 0.
+    pub fn check(&self) -> Result<()> {
+        if !(self.max_epipolar_px.is_finite() && self.max_epipolar_px > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "max_epipolar_px",
+                value: self.max_epipolar_px,
+                reason: "must be finite and positive",
+            });
+        }
+        if !(self.max_area_ratio >= 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "max_area_ratio",
+                value: self.max_area_ratio,
+                reason: "must be at least 1",
+            });
+        }
+        for (name, v) in [
+            ("epipolar_weight", self.epipolar_weight),
+            ("area_weight", self.area_weight),
+            ("aspect_weight", self.aspect_weight),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be finite and non-negative",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The matching cost of a left and a right blob, `None` when a gate rejects the pair:
+/// epipolar distance above `max_epipolar_px`, area ratio above `max_area_ratio`, or a
+/// triangulation that fails (parallel rays, a point behind either camera — a pair with
+/// the wrong sign of disparity). Observations are assumed valid (see [`match_stereo`]).
+pub fn stereo_cost(
+    left: &BlobObservation,
+    right: &BlobObservation,
+    rig: &StereoRig,
+    params: &StereoMatchParams,
+) -> Option<f64> {
+    let ratio = left.area.max(right.area) / left.area.min(right.area);
+    if !(ratio <= params.max_area_ratio) {
+        return None;
+    }
+    let pl = rig.left().ideal_from_observed(left.centroid).ok()?;
+    let pr = rig.right().ideal_from_observed(right.centroid).ok()?;
+    let d = rig.epipolar_distance(&pl, &pr).ok()?;
+    if !(d <= params.max_epipolar_px) {
+        return None;
+    }
+    triangulate(rig, &left.centroid, &right.centroid).ok()?;
+    let area = (left.area - right.area).abs() / left.area.max(right.area);
+    let aspect = ((left.height / left.width) / (right.height / right.width))
+        .ln()
+        .abs();
+    let c = params.epipolar_weight * d / params.max_epipolar_px
+        + params.area_weight * area
+        + params.aspect_weight * aspect;
+    c.is_finite().then_some(c)
+}
+
+/// One-to-one matches `(left index, right index)` between the blobs of the two views,
+/// sorted by left index, with the costs and gates of [`stereo_cost`].
+///
+/// Up to [`BRUTE_FORCE_MAX`] blobs per view the assignment is the lexicographic optimum
+/// (most pairs, then least total cost) by exhaustive search; with more it is greedy in
+/// increasing cost. Blobs without an admissible partner — background regions seen in one
+/// view or off the epipolar line — stay unmatched.
+///
+/// Errors: bad settings ([`Error::InvalidParameter`]); a non-finite observation
+/// ([`Error::NonFinite`]) or one with non-positive area or size ([`Error::Degenerate`]).
+pub fn match_stereo(
+    left: &[BlobObservation],
+    right: &[BlobObservation],
+    rig: &StereoRig,
+    params: &StereoMatchParams,
+) -> Result<Vec<(usize, usize)>> {
+    params.check()?;
+    for (i, o) in left.iter().enumerate() {
+        o.check(i, "left blob observation")?;
+    }
+    for (i, o) in right.iter().enumerate() {
+        o.check(i, "right blob observation")?;
+    }
+    let mut cost = Vec::with_capacity(left.len() * right.len());
+    for l in left {
+        for r in right {
+            cost.push(stereo_cost(l, r, rig, params).unwrap_or(f64::INFINITY));
+        }
+    }
+    let mut pairs = Vec::new();
+    assign_one_to_one(&cost, left.len(), right.len(), &mut pairs);
+    Ok(pairs)
+}
+
+/// The world point (m) of a pair of matched centroids (observed pixels): both are
+/// undistorted to ideal pixels and triangulated by
+/// [`StereoRig::triangulate_midpoint`].
+///
+/// Errors: those of oac-core ([`Error::Core`]: non-finite pixels, parallel rays, a ray
+/// parameter behind a camera); a midpoint not in front of both cameras
+/// ([`Error::Degenerate`]).
+pub fn triangulate(
+    rig: &StereoRig,
+    left_centroid: &Point2<f64>,
+    right_centroid: &Point2<f64>,
+) -> Result<Point3<f64>> {
+    let pl = rig.left().ideal_from_observed(*left_centroid)?;
+    let pr = rig.right().ideal_from_observed(*right_centroid)?;
+    let p = rig.triangulate_midpoint(&pl, &pr)?;
+    for cam in [rig.left(), rig.right()] {
+        if !(cam.camera_from_world(&p)?.z > 0.0) {
+            return Err(Error::Degenerate {
+                what: "triangulated blob centroid",
+                reason: "the point is not in front of both cameras",
+            });
+        }
+    }
+    Ok(p)
+}
+
+// ---------------------------------------------------------------------------------------
+// The stereo pipeline
+// ---------------------------------------------------------------------------------------
+
+/// Settings of [`StereoBlobTracker`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StereoBlobParams {
+    /// Blob extraction (for [`StereoBlobTracker::update_masks`]).
+    pub blob: BlobParams,
+    /// Per-camera tracking.
+    pub tracker: TrackerParams,
+    /// Left/right matching.
+    pub stereo: StereoMatchParams,
+    /// Also match and triangulate tracks that are predicted or merged in this frame, as
+    /// the paper propagates them (default `true`); `false`: measured tracks only.
+    pub use_predicted: bool,
+    /// A body part whose two tracks are both lost is re-acquired by the unassigned
+    /// stereo pair nearest to its last 3-D position within this distance (m). Default
+    /// 0.25 m.
+    pub reacquire_gate_m: f64,
+}
+
+impl Default for StereoBlobParams {
+    fn default() -> Self {
+        StereoBlobParams {
+            blob: BlobParams::default(),
+            tracker: TrackerParams::default(),
+            stereo: StereoMatchParams::default(),
+            use_predicted: true,
+            reacquire_gate_m: 0.25,
+        }
+    }
+}
+
+impl StereoBlobParams {
+    /// Checks the tracker and stereo settings and the re-acquisition gate (finite, ≥ 0).
+    pub fn check(&self) -> Result<()> {
+        self.tracker.check()?;
+        self.stereo.check()?;
+        if !(self.reacquire_gate_m.is_finite() && self.reacquire_gate_m >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "reacquire_gate_m",
+                value: self.reacquire_gate_m,
+                reason: "must be finite and non-negative",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A stereo-matched pair of tracks of the current frame and its triangulated point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StereoPair {
+    /// Id of the left camera's track.
+    pub left_id: u64,
+    /// Id of the right camera's track.
+    pub right_id: u64,
+    /// The left track's observation.
+    pub left: BlobObservation,
+    /// The right track's observation.
+    pub right: BlobObservation,
+    /// Triangulated world point (m).
+    pub point: Point3<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct RoleSlot {
+    /// `(left id, right id)` of the tracks that carry this part.
+    ids: Option<(u64, u64)>,
+    /// Last triangulated position (m).
+    last_point: Option<Point3<f64>>,
+}
+
+/// The whole skin-blob stage of the paper for a calibrated stereo pair: per frame, the
+/// 3-D positions `[c_1, c_2, c_3]` = `[left hand, right hand, head]` (m, world frame),
+/// `None` for a part not found in both views (the paper's `c_i = 0`).
+///
+/// Per frame: blobs of each mask → one [`BlobTracker`] per camera → [`match_stereo`]
+/// on the tracks' observations → [`triangulate`] each pair. Identity: at the first frame
+/// with at least three stereo pairs, [`assign_head_and_hands`] on their left
+/// observations; afterwards a part keeps the pair with both of its track ids, else a pair
+/// with one of them (the other view's track was re-created); when both of its tracks are
+/// gone it is vacant and re-acquired by the nearest unassigned pair within
+/// [`StereoBlobParams::reacquire_gate_m`] of its last position, and when all three are
+/// vacant the initialisation runs again.
+#[derive(Debug, Clone)]
+pub struct StereoBlobTracker {
+    rig: StereoRig,
+    params: StereoBlobParams,
+    extract_left: BlobExtractor,
+    extract_right: BlobExtractor,
+    track_left: BlobTracker,
+    track_right: BlobTracker,
+    obs_left: Vec<BlobObservation>,
+    obs_right: Vec<BlobObservation>,
+    ids_left: Vec<u64>,
+    ids_right: Vec<u64>,
+    pairs: Vec<StereoPair>,
+    roles: [RoleSlot; 3],
+    positions: [Option<Point3<f64>>; 3],
+}
+
+impl StereoBlobTracker {
+    /// A tracker for this rig; fails with [`Error::InvalidParameter`] for bad settings.
+    pub fn new(rig: StereoRig, params: StereoBlobParams) -> Result<Self> {
+        params.check()?;
+        Ok(StereoBlobTracker {
+            rig,
+            params,
+            extract_left: BlobExtractor::new(),
+            extract_right: BlobExtractor::new(),
+            track_left: BlobTracker::new(params.tracker)?,
+            track_right: BlobTracker::new(params.tracker)?,
+            obs_left: Vec::new(),
+            obs_right: Vec::new(),
+            ids_left: Vec::new(),
+            ids_right: Vec::new(),
+            pairs: Vec::new(),
+            roles: [RoleSlot::default(); 3],
+            positions: [None; 3],
+        })
+    }
+
+    /// One frame from the two skin masks (row-major, nonzero = skin) of the cameras'
+    /// size `width × height`.
+    ///
+    /// Errors: a size that is not the camera's ([`Error::ImageSizeMismatch`]) and those
+    /// of [`BlobExtractor::extract`].
+    pub fn update_masks(
+        &mut self,
+        left_mask: &[u8],
+        right_mask: &[u8],
+        width: usize,
+        height: usize,
+    ) -> Result<[Option<Point3<f64>>; 3]> {
+        for (what, cam) in [
+            ("left skin mask vs left camera", self.rig.left()),
+            ("right skin mask vs right camera", self.rig.right()),
+        ] {
+            let expected = (cam.width() as usize, cam.height() as usize);
+            if expected != (width, height) {
+                return Err(Error::ImageSizeMismatch {
+                    what,
+                    expected,
+                    got: (width, height),
+                });
+            }
+        }
+        let bp = self.params.blob;
+        // Extract both first so that a bad mask leaves the trackers untouched.
+        self.extract_left.extract(left_mask, width, height, &bp)?;
+        self.extract_right.extract(right_mask, width, height, &bp)?;
+        self.track_left.update(self.extract_left.blobs())?;
+        self.track_right.update(self.extract_right.blobs())?;
+        self.after_tracking()
+    }
+
+    /// One frame from already extracted blobs of each view.
+    ///
+    /// Errors: those of [`BlobTracker::update`].
+    pub fn update_blobs(
+        &mut self,
+        left: &[Blob],
+        right: &[Blob],
+    ) -> Result<[Option<Point3<f64>>; 3]> {
+        // Validate the right blobs before touching the left tracker.
+        for (j, b) in right.iter().enumerate() {
+            for v in [b.centroid.x, b.centroid.y] {
+                if !v.is_finite() {
+                    return Err(Error::NonFinite {
+                        what: "right blob centroid",
+                        index: j,
+                        value: v,
+                    });
+                }
+            }
+        }
+        self.track_left.update(left)?;
+        self.track_right.update(right)?;
+        self.after_tracking()
+    }
+
+    /// Stereo matching, triangulation and identity after both trackers have advanced.
+    fn after_tracking(&mut self) -> Result<[Option<Point3<f64>>; 3]> {
+        let use_predicted = self.params.use_predicted;
+        let usable = |t: &&Track| use_predicted || t.state == TrackState::Measured;
+        self.obs_left.clear();
+        self.ids_left.clear();
+        for t in self.track_left.tracks().iter().filter(usable) {
+            self.obs_left.push(t.observation());
+            self.ids_left.push(t.id);
+        }
+        self.obs_right.clear();
+        self.ids_right.clear();
+        for t in self.track_right.tracks().iter().filter(usable) {
+            self.obs_right.push(t.observation());
+            self.ids_right.push(t.id);
+        }
+        let matches = match_stereo(
+            &self.obs_left,
+            &self.obs_right,
+            &self.rig,
+            &self.params.stereo,
+        )?;
+        self.pairs.clear();
+        for (a, b) in matches {
+            let (l, r) = (self.obs_left[a], self.obs_right[b]);
+            // The gate of `stereo_cost` triangulated this pair already.
+            if let Ok(point) = triangulate(&self.rig, &l.centroid, &r.centroid) {
+                self.pairs.push(StereoPair {
+                    left_id: self.ids_left[a],
+                    right_id: self.ids_right[b],
+                    left: l,
+                    right: r,
+                    point,
+                });
+            }
+        }
+        self.assign_roles();
+        Ok(self.positions)
+    }
+
+    fn assign_roles(&mut self) {
+        let pairs = &self.pairs;
+        let mut taken = vec![false; pairs.len()];
+        let mut found: [Option<usize>; 3] = [None; 3];
+        // Both ids, then either id.
+        for exact in [true, false] {
+            for (slot, f) in self.roles.iter().zip(found.iter_mut()) {
+                let (Some((l_id, r_id)), None) = (slot.ids, *f) else {
+                    continue;
+                };
+                *f = pairs.iter().enumerate().position(|(k, p)| {
+                    !taken[k]
+                        && if exact {
+                            p.left_id == l_id && p.right_id == r_id
+                        } else {
+                            p.left_id == l_id || p.right_id == r_id
+                        }
+                });
+                if let Some(k) = *f {
+                    taken[k] = true;
+                }
+            }
+        }
+        // Parts whose tracks are both gone become vacant.
+        for (slot, f) in self.roles.iter_mut().zip(&found) {
+            if let (Some((l_id, r_id)), None) = (slot.ids, f) {
+                if self.track_left.track(l_id).is_none() && self.track_right.track(r_id).is_none() {
+                    slot.ids = None;
+                }
+            }
+        }
+        if self.roles.iter().all(|s| s.ids.is_none()) {
+            // (Re-)initialisation on the unassigned pairs.
+            let free: Vec<usize> = (0..pairs.len()).filter(|&k| !taken[k]).collect();
+            let cands: Vec<BlobObservation> = free.iter().map(|&k| pairs[k].left).collect();
+            if let Some(parts) = assign_head_and_hands(&cands) {
+                for (f, &c) in found.iter_mut().zip(&parts) {
+                    *f = Some(free[c]);
+                    taken[free[c]] = true;
+                }
+            }
+        } else {
+            // Vacant parts: the nearest unassigned pair to the last position, in gate.
+            for (slot, f) in self.roles.iter().zip(found.iter_mut()) {
+                let (None, Some(last)) = (slot.ids, slot.last_point) else {
+                    continue;
+                };
+                let mut best: Option<(f64, usize)> = None;
+                for (k, p) in pairs.iter().enumerate() {
+                    let d = (p.point - last).norm();
+                    if !taken[k]
+                        && d <= self.params.reacquire_gate_m
+                        && best.is_none_or(|(bd, _)| d < bd)
+                    {
+                        best = Some((d, k));
+                    }
+                }
+                if let Some((_, k)) = best {
+                    *f = Some(k);
+                    taken[k] = true;
+                }
+            }
+        }
+        for ((slot, pos), f) in self
+            .roles
+            .iter_mut()
+            .zip(self.positions.iter_mut())
+            .zip(&found)
+        {
+            *pos = f.map(|k| {
+                let p = &pairs[k];
+                slot.ids = Some((p.left_id, p.right_id));
+                slot.last_point = Some(p.point);
+                p.point
+            });
+        }
+    }
+
+    /// The positions `[c_1, c_2, c_3]` (m) of the last frame.
+    pub fn positions(&self) -> [Option<Point3<f64>>; 3] {
+        self.positions
+    }
+
+    /// The position of one part in the last frame.
+    pub fn position(&self, part: BodyPart) -> Option<Point3<f64>> {
+        self.positions[part.index()]
+    }
+
+    /// `(left id, right id)` of the tracks that carry each part, `None` when vacant.
+    pub fn part_track_ids(&self) -> [Option<(u64, u64)>; 3] {
+        [self.roles[0].ids, self.roles[1].ids, self.roles[2].ids]
+    }
+
+    /// The stereo pairs of the last frame.
+    pub fn pairs(&self) -> &[StereoPair] {
+        &self.pairs
+    }
+
+    /// The left camera's tracker.
+    pub fn left_tracker(&self) -> &BlobTracker {
+        &self.track_left
+    }
+
+    /// The right camera's tracker.
+    pub fn right_tracker(&self) -> &BlobTracker {
+        &self.track_right
+    }
+
+    /// The left camera's extractor (blobs and label image of the last mask).
+    pub fn left_extractor(&self) -> &BlobExtractor {
+        &self.extract_left
+    }
+
+    /// The right camera's extractor.
+    pub fn right_extractor(&self) -> &BlobExtractor {
+        &self.extract_right
+    }
+
+    /// The rig.
+    pub fn rig(&self) -> &StereoRig {
+        &self.rig
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &StereoBlobParams {
+        &self.params
+    }
+
+    /// Forgets all tracks and identities.
+    pub fn reset(&mut self) {
+        self.track_left.reset();
+        self.track_right.reset();
+        self.pairs.clear();
+        self.roles = [RoleSlot::default(); 3];
+        self.positions = [None; 3];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute(cost: &[f64], rows: usize, cols: usize) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        assign_one_to_one(cost, rows, cols, &mut out);
+        out
+    }
+
+    #[test]
+    fn assignment_prefers_more_pairs_then_lower_cost() {
+        const X: f64 = f64::INFINITY;
+        // Row 0 alone would take column 0 (cost 1); both rows fit only as 0-1, 1-0.
+        let cost = [1.0, 5.0, 2.0, X];
+        assert_eq!(brute(&cost, 2, 2), vec![(0, 1), (1, 0)]);
+        // Same count: least total cost (0-1 + 1-0 = 2 < 0-0 + 1-1 = 4).
+        let cost = [2.0, 1.0, 1.0, 2.0];
+        assert_eq!(brute(&cost, 2, 2), vec![(0, 1), (1, 0)]);
+        // Nothing admissible.
+        assert!(brute(&[X, X], 1, 2).is_empty());
+    }
+
+    #[test]
+    fn greedy_beyond_the_brute_force_limit() {
+        let n = BRUTE_FORCE_MAX + 1;
+        let mut cost = vec![f64::INFINITY; n * n];
+        for i in 0..n {
+            cost[i * n + (n - 1 - i)] = i as f64;
+        }
+        let got = brute(&cost, n, n);
+        assert_eq!(got, (0..n).map(|i| (i, n - 1 - i)).collect::<Vec<_>>());
+    }
+}

@@ -1,0 +1,641 @@
+//! The multi-cue particle filter of paper 04 (Azad et al. 2007, §II, §III-D, §V).
+//!
+//! **State.** A particle is a configuration `s` of the [`UpperBody`] (14 DOF) and the
+//! configuration it came from one frame earlier, for the motion model.
+//!
+//! **One frame** ([`ParticleFilter::step`]):
+//! 1. *Resampling* (§II): `N` particles are drawn from the previous generation with
+//!    probability proportional to their weights (systematic resampling: one uniform
+//!    number per frame, so the draw is deterministic and `O(N)`).
+//! 2. *Prediction*: the first-order linear motion model `s' = s + k_v (s − s_prev)`
+//!    plus Gaussian noise `a_t σ_j` per DOF `j`, clamped to the joint limits. The noise
+//!    is *adaptive*: `a_t = clamp(ω e_{t−1}, a_min, a_max)`, where `e_{t−1}` is the edge
+//!    error of the previous frame's best particle (`∈ [0, 1]`, [`crate::cues`]) — more
+//!    noise while the model does not match the images, less once it does (§II).
+//! 3. *Weighting* (§III-D): `ln π_i = Σ_views ln p_g + ln p_d (+ Σ_views ln p_r)`, i.e.
+//!    the product of the edge cue in both images (implicit stereo), the 3-D distance cue
+//!    on the triangulated hands and head (explicit stereo) and, optionally, the region
+//!    cue. Weights are normalised in log space (no underflow).
+//! 4. *Estimate*: the weighted mean configuration, and the best particle.
+//!
+//! Particles are predicted and weighted in parallel (rayon). Every random draw of
+//! particle `i` in frame `t` comes from `item_rng(seed, t · N + i)`, and the resampling
+//! number from `item_rng(seed ^ RESAMPLE, t)`, so the result does not depend on the
+//! number of threads.
+//!
+//! **Initialisation** (§V: no initial pose given): [`ParticleFilter::initialise`] spreads
+//! the particles over a [`Prior`] (the base in a box, turned towards the cameras within a
+//! yaw range, every joint uniform within its limits); the distance cue then pulls the
+//! hands and the head onto the blobs, and the edge cue aligns the limbs.
+//!
+//! **Recovery.** If every weight of a frame is zero (all log-weights non-finite: e.g. a
+//! view sees nothing of any particle and no entity is observed… or non-finite input),
+//! the filter re-initialises from its prior instead of producing NaN, and the estimate
+//! says so ([`Estimate::reinitialised`]).
+
+use crate::cues::{distance_sum, edge_error, region_error, CueParams, EdgeForm, MapRef};
+use crate::error::{Error, Result};
+use crate::model::{CameraView, ModelWorkspace, UpperBody};
+use nalgebra::Point3;
+use oac_core::rng::item_rng;
+use rand::RngExt;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Mixed into the seed of the resampling draws.
+const RESAMPLE_KEY: u64 = 0x5EED_0F2E_5A4D_1E00;
+/// Mixed into the seed of the initial draws.
+const INIT_KEY: u64 = 0x1417_1A11_5EED_0001;
+
+/// Which cues weigh the particles (§III-B, §III-D; the paper's final choice is edges +
+/// distance).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct CueSet {
+    /// The edge cue `p_g` in every view.
+    pub edge: bool,
+    /// The region cue `p_r` in every view that has a foreground map.
+    pub region: bool,
+    /// The 3-D distance cue `p_d`.
+    pub distance: bool,
+}
+
+impl CueSet {
+    /// The paper's final likelihood (§III-D): edges and distances.
+    pub const PAPER: CueSet = CueSet {
+        edge: true,
+        region: false,
+        distance: true,
+    };
+}
+
+/// Standard deviations of the prediction noise at scale 1 (per frame).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NoiseParams {
+    /// Base translation (m).
+    pub base_translation_m: f64,
+    /// Base rotation (rad, each Euler angle).
+    pub base_rotation_rad: f64,
+    /// Every other joint (rad).
+    pub joint_rad: f64,
+    /// `ω`: the noise scale is `ω ×` the best particle's edge error.
+    pub omega: f64,
+    /// Smallest noise scale.
+    pub min_scale: f64,
+    /// Largest noise scale.
+    pub max_scale: f64,
+}
+
+/// Where [`ParticleFilter::initialise`] spreads the particles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prior {
+    /// Centre of the base position box (world, m).
+    pub base_centre: Point3<f64>,
+    /// Half sizes of the box (m).
+    pub base_half_extent: [f64; 3],
+    /// Yaw of the base (rad, about the world z) at the centre of the range.
+    pub yaw_rad: f64,
+    /// Half width of the yaw range (rad).
+    pub yaw_half_range_rad: f64,
+}
+
+/// Settings of the filter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FilterParams {
+    /// Number of particles `N` (the paper: 1000).
+    pub particles: usize,
+    /// Cue widths and the edge form.
+    pub cues: CueParams,
+    /// Which cues are used.
+    pub cue_set: CueSet,
+    /// Spacing of the projected edge samples (px).
+    pub edge_spacing_px: f64,
+    /// Spacing of the region samples (px), for the region cue.
+    pub region_spacing_px: f64,
+    /// `k_v` of the first-order motion model (0: noise only, 1: constant velocity).
+    pub velocity_factor: f64,
+    /// The prediction noise.
+    pub noise: NoiseParams,
+    /// The initial distribution.
+    pub prior: Prior,
+}
+
+impl FilterParams {
+    /// Checks every setting.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first bad setting, [`Error::Empty`] for
+    /// zero particles or no cue.
+    pub fn check(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(Error::Empty { what: "particles" });
+        }
+        if !(self.cue_set.edge || self.cue_set.region || self.cue_set.distance) {
+            return Err(Error::Empty { what: "cue set" });
+        }
+        self.cues.check()?;
+        let n = &self.noise;
+        let positive = [
+            ("edge_spacing_px", self.edge_spacing_px),
+            ("region_spacing_px", self.region_spacing_px),
+            ("noise.min_scale", n.min_scale),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be finite and positive",
+                });
+            }
+        }
+        let non_negative = [
+            ("velocity_factor", self.velocity_factor),
+            ("noise.base_translation_m", n.base_translation_m),
+            ("noise.base_rotation_rad", n.base_rotation_rad),
+            ("noise.joint_rad", n.joint_rad),
+            ("noise.omega", n.omega),
+            ("prior.yaw_half_range_rad", self.prior.yaw_half_range_rad),
+            ("prior.yaw_rad", self.prior.yaw_rad.abs()),
+        ]
+        .into_iter()
+        .chain(
+            self.prior
+                .base_half_extent
+                .iter()
+                .map(|&v| ("prior.base_half_extent", v)),
+        );
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be finite and non-negative",
+                });
+            }
+        }
+        if !(n.max_scale.is_finite() && n.max_scale >= n.min_scale) {
+            return Err(Error::InvalidParameter {
+                name: "noise.max_scale",
+                value: n.max_scale,
+                reason: "must be finite and at least min_scale",
+            });
+        }
+        for (k, v) in self.prior.base_centre.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::NonFinite {
+                    what: "prior.base_centre",
+                    index: k,
+                    value: *v,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One camera's observation: its view and its maps (§IV).
+#[derive(Debug, Clone, Copy)]
+pub struct ViewObservation<'a> {
+    /// The camera.
+    pub view: &'a CameraView,
+    /// The spread gradient map, in `[0, 1]`.
+    pub gradient: MapRef<'a>,
+    /// The foreground map in `[0, 1]` (only for the region cue).
+    pub foreground: Option<MapRef<'a>>,
+}
+
+/// Everything one frame gives the filter.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation<'a> {
+    /// The views (implicit stereo: both images of the pair; one view also works).
+    pub views: &'a [ViewObservation<'a>],
+    /// `c_1, c_2, c_3` (§III-D): the triangulated left hand, right hand and head, `None`
+    /// where not found.
+    pub entities: [Option<Point3<f64>>; 3],
+}
+
+/// The filter's output for one frame.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Estimate {
+    /// The weighted mean configuration.
+    pub mean: Vec<f64>,
+    /// The particle of largest weight.
+    pub best: Vec<f64>,
+    /// The best particle's edge error (mean over views; 1 without edge cue).
+    pub best_edge_error: f64,
+    /// Effective sample size `1 / Σ π_i²`.
+    pub effective_sample_size: f64,
+    /// The noise scale used for this frame's prediction.
+    pub noise_scale: f64,
+    /// Whether the filter had to re-initialise (all weights zero).
+    pub reinitialised: bool,
+}
+
+/// The particle filter (module docs).
+#[derive(Debug, Clone)]
+pub struct ParticleFilter {
+    body: UpperBody,
+    params: FilterParams,
+    seed: u64,
+    dof: usize,
+    /// Per-DOF noise standard deviations at scale 1.
+    sigma: Vec<f64>,
+    /// Per-DOF limits (`-inf, inf` for the base).
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Particles: current and previous configuration, `N × dof` each.
+    s: Vec<f64>,
+    s_prev: Vec<f64>,
+    /// Resampling scratch.
+    s_next: Vec<f64>,
+    s_prev_next: Vec<f64>,
+    /// Log-weights, normalised weights, and each particle's edge error.
+    log_w: Vec<f64>,
+    w: Vec<f64>,
+    edge_err: Vec<f64>,
+    frame: u64,
+    noise_scale: f64,
+    initialised: bool,
+}
+
+impl ParticleFilter {
+    /// A filter for `body` with the given settings and seed; call
+    /// [`ParticleFilter::initialise`] (or [`ParticleFilter::initialise_at`]) before the
+    /// first [`ParticleFilter::step`].
+    ///
+    /// # Errors
+    /// Invalid settings ([`FilterParams::check`]).
+    pub fn new(body: UpperBody, params: FilterParams, seed: u64) -> Result<Self> {
+        params.check()?;
+        let dof = body.dof();
+        let mut sigma = Vec::with_capacity(dof);
+        let (mut lower, mut upper) = (Vec::with_capacity(dof), Vec::with_capacity(dof));
+        for k in 0..dof {
+            let base_translation = k < 3;
+            let base_rotation = (3..6).contains(&k);
+            sigma.push(if base_translation {
+                params.noise.base_translation_m
+            } else if base_rotation {
+                params.noise.base_rotation_rad
+            } else {
+                params.noise.joint_rad
+            });
+            match body.model().dof_limits(k) {
+                Some(l) => {
+                    lower.push(l.lower);
+                    upper.push(l.upper);
+                }
+                None => {
+                    lower.push(f64::NEG_INFINITY);
+                    upper.push(f64::INFINITY);
+                }
+            }
+        }
+        let n = params.particles;
+        Ok(Self {
+            body,
+            seed,
+            dof,
+            sigma,
+            lower,
+            upper,
+            s: vec![0.0; n * dof],
+            s_prev: vec![0.0; n * dof],
+            s_next: vec![0.0; n * dof],
+            s_prev_next: vec![0.0; n * dof],
+            log_w: vec![0.0; n],
+            w: vec![1.0 / n as f64; n],
+            edge_err: vec![1.0; n],
+            frame: 0,
+            noise_scale: params.noise.max_scale,
+            params,
+            initialised: false,
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &FilterParams {
+        &self.params
+    }
+
+    /// The model.
+    pub fn body(&self) -> &UpperBody {
+        &self.body
+    }
+
+    /// The particles' configurations (`N × dof`, particle-major).
+    pub fn particles(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// The normalised weights of the last step.
+    pub fn weights(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// Spreads the particles over the prior (module docs), at rest (`s_prev = s`), with
+    /// uniform weights and the largest noise scale.
+    pub fn initialise(&mut self) {
+        let (n, dof) = (self.params.particles, self.dof);
+        let prior = self.params.prior;
+        let (lower, upper) = (&self.lower, &self.upper);
+        let seed = self.seed ^ INIT_KEY;
+        let frame = self.frame;
+        self.s.par_chunks_mut(dof).enumerate().for_each(|(i, q)| {
+            let mut rng = item_rng(seed, frame * n as u64 + i as u64);
+            for (k, v) in q.iter_mut().enumerate() {
+                let u: f64 = rng.random::<f64>() * 2.0 - 1.0;
+                *v = match k {
+                    0..=2 => prior.base_centre[k] + u * prior.base_half_extent[k],
+                    3 => prior.yaw_rad + u * prior.yaw_half_range_rad,
+                    4 | 5 => 0.0,
+                    _ => {
+                        let (lo, hi) = (lower[k], upper[k]);
+                        if lo.is_finite() && hi.is_finite() {
+                            lo + 0.5 * (u + 1.0) * (hi - lo)
+                        } else {
+                            0.0
+                        }
+                    }
+                };
+            }
+        });
+        self.s_prev.copy_from_slice(&self.s);
+        self.w.fill(1.0 / n as f64);
+        self.noise_scale = self.params.noise.max_scale;
+        self.initialised = true;
+    }
+
+    /// Puts every particle at `q` (a known initial pose, at rest).
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`] for a configuration of the wrong length,
+    /// [`Error::NonFinite`] for a non-finite value.
+    pub fn initialise_at(&mut self, q: &[f64]) -> Result<()> {
+        if q.len() != self.dof {
+            return Err(Error::DimensionMismatch {
+                what: "initial configuration",
+                expected: self.dof,
+                got: q.len(),
+            });
+        }
+        if let Some((index, &value)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "initial configuration",
+                index,
+                value,
+            });
+        }
+        for chunk in self.s.chunks_mut(self.dof) {
+            chunk.copy_from_slice(q);
+        }
+        self.s_prev.copy_from_slice(&self.s);
+        self.w.fill(1.0 / self.params.particles as f64);
+        self.noise_scale = self.params.noise.min_scale;
+        self.initialised = true;
+        Ok(())
+    }
+
+    /// Processes one frame (module docs).
+    ///
+    /// # Errors
+    /// [`Error::Empty`] without views when the edge or region cue is on, or before
+    /// initialisation; [`Error::NonFinite`] for a non-finite observed entity.
+    pub fn step(&mut self, obs: &Observation<'_>) -> Result<Estimate> {
+        if !self.initialised {
+            return Err(Error::Empty {
+                what: "initialised particle set (call initialise first)",
+            });
+        }
+        let cues = self.params.cue_set;
+        if (cues.edge || cues.region) && obs.views.is_empty() {
+            return Err(Error::Empty {
+                what: "views of the observation",
+            });
+        }
+        for (i, c) in obs.entities.iter().enumerate() {
+            if let Some(c) = c {
+                if let Some(v) = c.iter().find(|v| !v.is_finite()) {
+                    return Err(Error::NonFinite {
+                        what: "observed entity",
+                        index: i,
+                        value: *v,
+                    });
+                }
+            }
+        }
+        if self.frame > 0 {
+            self.resample();
+        }
+        let scale = self.noise_scale;
+        self.predict(scale);
+        self.weigh(obs);
+        let reinitialised = !self.normalise();
+        if reinitialised {
+            self.initialise();
+            self.weigh(obs);
+            if !self.normalise() {
+                // Still nothing: keep the uniform weights of the prior.
+                self.w.fill(1.0 / self.params.particles as f64);
+            }
+        }
+        let estimate = self.estimate(scale, reinitialised);
+        let n = &self.params.noise;
+        self.noise_scale = (n.omega * estimate.best_edge_error).clamp(n.min_scale, n.max_scale);
+        self.frame += 1;
+        Ok(estimate)
+    }
+
+    /// Systematic resampling into the scratch buffers, then swap.
+    fn resample(&mut self) {
+        let n = self.params.particles;
+        let dof = self.dof;
+        let u0: f64 = item_rng(self.seed ^ RESAMPLE_KEY, self.frame).random::<f64>() / n as f64;
+        let mut cumulative = 0.0;
+        let mut parent = 0;
+        for child in 0..n {
+            let target = u0 + child as f64 / n as f64;
+            while parent + 1 < n && cumulative + self.w[parent] < target {
+                cumulative += self.w[parent];
+                parent += 1;
+            }
+            let (src, dst) = (
+                parent * dof..(parent + 1) * dof,
+                child * dof..(child + 1) * dof,
+            );
+            self.s_next[dst.clone()].copy_from_slice(&self.s[src.clone()]);
+            self.s_prev_next[dst].copy_from_slice(&self.s_prev[src]);
+        }
+        std::mem::swap(&mut self.s, &mut self.s_next);
+        std::mem::swap(&mut self.s_prev, &mut self.s_prev_next);
+    }
+
+    /// Motion model and adaptive noise (module docs), in parallel.
+    fn predict(&mut self, scale: f64) {
+        let n = self.params.particles as u64;
+        let dof = self.dof;
+        let (kv, seed, frame) = (self.params.velocity_factor, self.seed, self.frame);
+        let (sigma, lower, upper) = (&self.sigma, &self.lower, &self.upper);
+        self.s
+            .par_chunks_mut(dof)
+            .zip(self.s_prev.par_chunks_mut(dof))
+            .enumerate()
+            .for_each(|(i, (q, q_prev))| {
+                let mut rng = item_rng(seed, frame * n + i as u64);
+                for k in 0..dof {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    let v = q[k] + kv * (q[k] - q_prev[k]) + scale * sigma[k] * z;
+                    q_prev[k] = q[k];
+                    q[k] = v.clamp(lower[k], upper[k]);
+                }
+            });
+    }
+
+    /// Log-weights of every particle, in parallel.
+    fn weigh(&mut self, obs: &Observation<'_>) {
+        let dof = self.dof;
+        let params = &self.params;
+        let body = &self.body;
+        self.s
+            .par_chunks(dof)
+            .zip(self.log_w.par_iter_mut().zip(self.edge_err.par_iter_mut()))
+            .for_each_init(
+                || (body.new_workspace(), Vec::new()),
+                |(ws, regions), (q, (log_w, edge_err))| {
+                    let (lw, e) = log_likelihood(body, params, obs, q, ws, regions);
+                    *log_w = lw;
+                    *edge_err = e;
+                },
+            );
+    }
+
+    /// Normalises the weights in log space; `false` if every weight is zero.
+    fn normalise(&mut self) -> bool {
+        let max = self
+            .log_w
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(f64::NEG_INFINITY, f64::max);
+        if !max.is_finite() {
+            return false;
+        }
+        let mut total = 0.0;
+        for (w, &lw) in self.w.iter_mut().zip(&self.log_w) {
+            *w = if lw.is_finite() {
+                (lw - max).exp()
+            } else {
+                0.0
+            };
+            total += *w;
+        }
+        for w in &mut self.w {
+            *w /= total;
+        }
+        true
+    }
+
+    fn estimate(&self, scale: f64, reinitialised: bool) -> Estimate {
+        let dof = self.dof;
+        let mut mean = vec![0.0; dof];
+        let mut best = 0;
+        for (i, (&w, q)) in self.w.iter().zip(self.s.chunks(dof)).enumerate() {
+            for (m, v) in mean.iter_mut().zip(q) {
+                *m += w * v;
+            }
+            if w > self.w[best] {
+                best = i;
+            }
+        }
+        let ess = 1.0 / self.w.iter().map(|w| w * w).sum::<f64>();
+        Estimate {
+            mean,
+            best: self.s[best * dof..(best + 1) * dof].to_vec(),
+            best_edge_error: self.edge_err[best],
+            effective_sample_size: ess,
+            noise_scale: scale,
+            reinitialised,
+        }
+    }
+}
+
+/// `ln p(z | s)` of one configuration (§III-D) and its edge error (mean over views; 1
+/// without the edge cue). A configuration the model cannot pose gets `-inf`.
+fn log_likelihood(
+    body: &UpperBody,
+    params: &FilterParams,
+    obs: &Observation<'_>,
+    q: &[f64],
+    ws: &mut ModelWorkspace,
+    regions: &mut Vec<nalgebra::Point2<f64>>,
+) -> (f64, f64) {
+    if body.pose(q, ws).is_err() {
+        return (f64::NEG_INFINITY, 1.0);
+    }
+    let cues = params.cue_set;
+    let mut ln = 0.0;
+    let mut edge_sum = 0.0;
+    if cues.edge || cues.region {
+        for v in obs.views {
+            if cues.edge {
+                if body
+                    .project_edges(v.view, params.edge_spacing_px, ws)
+                    .is_err()
+                {
+                    return (f64::NEG_INFINITY, 1.0);
+                }
+                let e = edge_error(&v.gradient, ws.edges(), params.cues.edge_form);
+                edge_sum += e;
+                ln += params.cues.ln_edge(e);
+            }
+            if cues.region {
+                if let Some(fg) = &v.foreground {
+                    if body
+                        .project_regions(v.view, params.region_spacing_px, ws, regions)
+                        .is_err()
+                    {
+                        return (f64::NEG_INFINITY, 1.0);
+                    }
+                    ln += params.cues.ln_region(region_error(fg, regions));
+                }
+            }
+        }
+    }
+    if cues.distance {
+        match body.entities(ws) {
+            Ok(f) => ln += params.cues.ln_distance(distance_sum(&f, &obs.entities)),
+            Err(_) => return (f64::NEG_INFINITY, 1.0),
+        }
+    }
+    let edge = if cues.edge && !obs.views.is_empty() {
+        edge_sum / obs.views.len() as f64
+    } else {
+        1.0
+    };
+    (ln, edge)
+}
+
+impl Default for NoiseParams {
+    fn default() -> Self {
+        Self {
+            base_translation_m: 0.015,
+            base_rotation_rad: 0.03,
+            joint_rad: 0.05,
+            omega: 1.5,
+            min_scale: 0.1,
+            max_scale: 1.5,
+        }
+    }
+}
+
+impl Default for CueParams {
+    fn default() -> Self {
+        Self {
+            sigma_g: 0.2,
+            sigma_r: 0.2,
+            sigma_d: 0.05,
+            edge_form: EdgeForm::Sad,
+        }
+    }
+}

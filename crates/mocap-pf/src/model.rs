@@ -1,0 +1,585 @@
+//! The upper-body model of paper 04 (Azad et al. 2007, §I and §III-D) and the
+//! projection of its silhouette edges into a camera (the edge cue's `M_g` points).
+//!
+//! **The model** is `datasets/models/human_upper_body.urdf` (embedded) with the four
+//! wrist joints locked at 0: 14 DOF, as the paper counts them (6 for the base, 3 per
+//! shoulder, 1 per elbow). Its link shapes are boxes (torso, hands), capsules (upper
+//! arms, forearms, neck, shoulder girdle) and a sphere (head). [`UpperBody::pose`] runs
+//! the forward kinematics and places the shapes; [`UpperBody::entities`] gives
+//! `f_1(s), f_2(s), f_3(s)` of §III-D, the 3-D positions of the left hand, the right hand
+//! and the head (the model's points `l_palm`, `r_palm` and `head`: the palm centres and
+//! the centre of the head sphere, where the centroids of the skin blobs that the stereo
+//! tracker triangulates lie).
+//!
+//! **Silhouette edges** ([`UpperBody::project_edges`]). Every shape's occluding outline
+//! is projected with an ideal pinhole ([`CameraView`]) and sampled every
+//! `spacing_px` pixels:
+//! - a capsule (segment `AB`, radius `r`): the two side lines of its projection, the
+//!   image segment `ab` offset on each side by the projected radius at each end
+//!   (`f·r/z_A`, `f·r/z_B`; the trapezoid of a cone, as the cylinders of the paper's
+//!   model). The end caps are not sampled: they lie inside the neighbouring segment
+//!   (elbow, shoulder) or are the hand;
+//! - a sphere: the circle of radius `f·r/z` about the projected centre (the exact
+//!   outline is an ellipse; the error is below 1 % of the radius within 8° of the
+//!   optical axis);
+//! - a box: the convex hull of its eight projected corners.
+//!
+//! Self-occlusion is not resolved (as in Deutscher et al. 2000 and the paper): edges of
+//! a limb behind the trunk are still sampled. Shapes with a point behind or too close to
+//! the camera (`z < z_min`) are skipped for that view.
+//!
+//! Everything per particle is allocation-free: a [`ModelWorkspace`] holds the kinematic
+//! state, the shape poses and the edge sample buffer.
+
+use crate::error::{Error, Result};
+use nalgebra::{Isometry3, Point2, Point3, Vector2};
+use oac_core::Camera;
+use robot_model::{BodyShapes, Model, Primitive, ShapePoses, State};
+
+/// The upper-body URDF (`datasets/models/human_upper_body.urdf`), embedded.
+pub const UPPER_BODY_URDF: &str = include_str!("../../../datasets/models/human_upper_body.urdf");
+
+/// The joints the paper's 14-DOF model locks (at 0 rad).
+pub const LOCKED_JOINTS: [&str; 4] = ["l_wrist_flex", "l_wrist_dev", "r_wrist_flex", "r_wrist_dev"];
+
+/// The model points of `f_1, f_2, f_3` (§III-D): left hand, right hand, head, in the
+/// order of [`crate::blobs::BodyPart`].
+/// They are the URDF's `marker_l_palm`, `marker_r_palm` and `marker_head` links, which
+/// robot-model turns into attached points without the `marker_` prefix.
+pub const ENTITY_POINTS: [&str; 3] = ["l_palm", "r_palm", "head"];
+
+/// An ideal pinhole view of a [`Camera`], precomputed for fast projection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraView {
+    camera_from_world: Isometry3<f64>,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: f64,
+    height: f64,
+    z_min: f64,
+}
+
+impl CameraView {
+    /// The ideal (distortion-free) pinhole of `camera`; points nearer than `z_min` (m,
+    /// along the optical axis) count as not visible.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless `z_min` is finite and positive.
+    pub fn new(camera: &Camera, z_min: f64) -> Result<Self> {
+        if !(z_min.is_finite() && z_min > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "z_min",
+                value: z_min,
+                reason: "must be finite and positive (m)",
+            });
+        }
+        let k = camera.intrinsics();
+        let ((fx, fy), (cx, cy)) = (k.focal(), k.principal_point());
+        Ok(Self {
+            camera_from_world: camera.world_from_camera().inverse(),
+            fx,
+            fy,
+            cx,
+            cy,
+            width: f64::from(camera.width()),
+            height: f64::from(camera.height()),
+            z_min,
+        })
+    }
+
+    /// Image size `(width, height)` in pixels.
+    pub fn size(&self) -> (f64, f64) {
+        (self.width, self.height)
+    }
+
+    /// The point in the camera frame.
+    #[inline]
+    pub fn to_camera(&self, p_world: &Point3<f64>) -> Point3<f64> {
+        self.camera_from_world * p_world
+    }
+
+    /// Pixel of a camera-frame point, `None` nearer than `z_min`.
+    #[inline]
+    pub fn pixel_of_camera_point(&self, p: &Point3<f64>) -> Option<Point2<f64>> {
+        if p.z < self.z_min {
+            return None;
+        }
+        let inv = 1.0 / p.z;
+        Some(Point2::new(
+            self.cx + self.fx * p.x * inv,
+            self.cy + self.fy * p.y * inv,
+        ))
+    }
+
+    /// Pixel of a world point, `None` nearer than `z_min`.
+    #[inline]
+    pub fn project(&self, p_world: &Point3<f64>) -> Option<Point2<f64>> {
+        self.pixel_of_camera_point(&self.to_camera(p_world))
+    }
+
+    /// Projected length (px) of `r` metres at depth `z` (mean of `fx`, `fy`).
+    #[inline]
+    fn projected_radius(&self, r: f64, z: f64) -> f64 {
+        0.5 * (self.fx + self.fy) * r / z
+    }
+}
+
+/// How one shape's outline is drawn (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Outline {
+    Capsule {
+        half_height: f64,
+        radius: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
+    Box {
+        half_extents: nalgebra::Vector3<f64>,
+    },
+}
+
+/// The per-particle (per-thread) state of the model: kinematics, shape poses and the
+/// projected edge samples.
+#[derive(Debug, Clone)]
+pub struct ModelWorkspace {
+    state: State,
+    poses: ShapePoses,
+    /// Edge samples of the last [`UpperBody::project_edges`] call.
+    edges: Vec<Point2<f64>>,
+    /// Scratch: projected box corners and their hull.
+    corners: Vec<Point2<f64>>,
+    hull: Vec<Point2<f64>>,
+}
+
+impl ModelWorkspace {
+    /// The edge samples (px) of the last [`UpperBody::project_edges`] call.
+    pub fn edges(&self) -> &[Point2<f64>] {
+        &self.edges
+    }
+
+    /// The kinematic state of the last [`UpperBody::pose`] call.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+}
+
+/// The upper-body model (module docs).
+#[derive(Debug, Clone)]
+pub struct UpperBody {
+    model: Model,
+    shapes: BodyShapes,
+    outlines: Vec<Outline>,
+    entity_points: [usize; 3],
+}
+
+impl UpperBody {
+    /// The paper's 14-DOF model: the embedded URDF with [`LOCKED_JOINTS`] locked at 0.
+    ///
+    /// # Errors
+    /// Model errors ([`Error::Robot`]); none for the embedded URDF.
+    pub fn paper() -> Result<Self> {
+        let full = Model::from_urdf_str(UPPER_BODY_URDF)?;
+        let locks: Vec<(&str, f64)> = LOCKED_JOINTS.iter().map(|&j| (j, 0.0)).collect();
+        Self::from_model(full.with_locked_joints(&locks)?)
+    }
+
+    /// A model with the points of [`ENTITY_POINTS`] and any box, sphere, capsule or
+    /// cylinder shapes (cylinders are outlined as capsules of the same radius).
+    ///
+    /// # Errors
+    /// [`Error::Robot`] if a point of [`ENTITY_POINTS`] is missing or the shapes are
+    /// invalid; [`Error::Empty`] if the model has no shapes.
+    pub fn from_model(model: Model) -> Result<Self> {
+        let shapes = BodyShapes::new(&model)?;
+        if shapes.shape_count() == 0 {
+            return Err(Error::Empty {
+                what: "upper-body model shapes",
+            });
+        }
+        let outlines = shapes
+            .shapes()
+            .iter()
+            .map(|s| match *s.primitive() {
+                Primitive::Ball { radius } => Outline::Sphere { radius },
+                Primitive::Cuboid { half_extents } => Outline::Box { half_extents },
+                Primitive::Cylinder {
+                    half_height,
+                    radius,
+                }
+                | Primitive::Capsule {
+                    half_height,
+                    radius,
+                } => Outline::Capsule {
+                    half_height,
+                    radius,
+                },
+            })
+            .collect();
+        let mut entity_points = [0; 3];
+        for (slot, name) in entity_points.iter_mut().zip(ENTITY_POINTS) {
+            *slot = model.point_index(name)?;
+        }
+        Ok(Self {
+            model,
+            shapes,
+            outlines,
+            entity_points,
+        })
+    }
+
+    /// The kinematic model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The link shapes.
+    pub fn shapes(&self) -> &BodyShapes {
+        &self.shapes
+    }
+
+    /// Degrees of freedom (14 for [`UpperBody::paper`]).
+    pub fn dof(&self) -> usize {
+        self.model.dof()
+    }
+
+    /// A workspace for [`UpperBody::pose`] and [`UpperBody::project_edges`].
+    pub fn new_workspace(&self) -> ModelWorkspace {
+        ModelWorkspace {
+            state: self.model.new_state(),
+            poses: self.shapes.new_poses(),
+            edges: Vec::new(),
+            corners: Vec::with_capacity(8),
+            hull: Vec::with_capacity(9),
+        }
+    }
+
+    /// Forward kinematics of configuration `q` and placement of the shapes.
+    ///
+    /// # Errors
+    /// [`Error::Robot`] for a configuration of the wrong length or with non-finite values.
+    pub fn pose(&self, q: &[f64], ws: &mut ModelWorkspace) -> Result<()> {
+        self.model.forward(q, &mut ws.state)?;
+        self.shapes.place(&ws.state, &mut ws.poses)?;
+        Ok(())
+    }
+
+    /// `f_1(s), f_2(s), f_3(s)` (§III-D): left hand, right hand and head in the world
+    /// frame, for the configuration of the last [`UpperBody::pose`].
+    ///
+    /// # Errors
+    /// [`Error::Robot`] if the workspace belongs to another model.
+    pub fn entities(&self, ws: &ModelWorkspace) -> Result<[Point3<f64>; 3]> {
+        let mut out = [Point3::origin(); 3];
+        for (o, &p) in out.iter_mut().zip(&self.entity_points) {
+            *o = self.model.point_position(&ws.state, p)?;
+        }
+        Ok(out)
+    }
+
+    /// Samples the silhouette edges of the posed model (last [`UpperBody::pose`]) in
+    /// `view`, one point every `spacing_px` pixels along every outline (module docs),
+    /// into the workspace ([`ModelWorkspace::edges`]); returns their number. Samples
+    /// outside the image are kept (the likelihood treats them as off-edge).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless `spacing_px` is finite and ≥ 0.25.
+    pub fn project_edges(
+        &self,
+        view: &CameraView,
+        spacing_px: f64,
+        ws: &mut ModelWorkspace,
+    ) -> Result<usize> {
+        if !(spacing_px.is_finite() && spacing_px >= 0.25) {
+            return Err(Error::InvalidParameter {
+                name: "spacing_px",
+                value: spacing_px,
+                reason: "must be finite and at least 0.25 px",
+            });
+        }
+        let ModelWorkspace {
+            poses,
+            edges,
+            corners,
+            hull,
+            ..
+        } = ws;
+        edges.clear();
+        for (outline, world_from_local) in self.outlines.iter().zip(poses.world_from_local()) {
+            let camera_from_local = view.camera_from_world * world_from_local;
+            match *outline {
+                Outline::Capsule {
+                    half_height,
+                    radius,
+                } => {
+                    // The axis runs along the local y (parry's convention).
+                    let a = camera_from_local * Point3::new(0.0, half_height, 0.0);
+                    let b = camera_from_local * Point3::new(0.0, -half_height, 0.0);
+                    let (Some(pa), Some(pb)) = (
+                        view.pixel_of_camera_point(&a),
+                        view.pixel_of_camera_point(&b),
+                    ) else {
+                        continue;
+                    };
+                    let d = pb - pa;
+                    let len = d.norm();
+                    if len < 1e-9 {
+                        // Seen end-on: the outline is the circle of the nearer cap.
+                        let z = a.z.min(b.z);
+                        sample_circle(pa, view.projected_radius(radius, z), spacing_px, edges);
+                        continue;
+                    }
+                    let normal = Vector2::new(-d.y, d.x) / len;
+                    let (ra, rb) = (
+                        view.projected_radius(radius, a.z),
+                        view.projected_radius(radius, b.z),
+                    );
+                    for side in [1.0, -1.0] {
+                        let p0 = pa + normal * (side * ra);
+                        let p1 = pb + normal * (side * rb);
+                        sample_segment(p0, p1, spacing_px, edges);
+                    }
+                }
+                Outline::Sphere { radius } => {
+                    let c = camera_from_local * Point3::origin();
+                    if let Some(pc) = view.pixel_of_camera_point(&c) {
+                        sample_circle(pc, view.projected_radius(radius, c.z), spacing_px, edges);
+                    }
+                }
+                Outline::Box { half_extents: h } => {
+                    corners.clear();
+                    let mut visible = true;
+                    for k in 0..8u8 {
+                        let s = |bit: u8| if k & bit == 0 { -1.0 } else { 1.0 };
+                        let p = camera_from_local * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
+                        match view.pixel_of_camera_point(&p) {
+                            Some(px) => corners.push(px),
+                            None => {
+                                visible = false;
+                                break;
+                            }
+                        }
+                    }
+                    if !visible {
+                        continue;
+                    }
+                    convex_hull(corners, hull);
+                    for k in 0..hull.len() {
+                        let (p0, p1) = (hull[k], hull[(k + 1) % hull.len()]);
+                        sample_segment(p0, p1, spacing_px, edges);
+                    }
+                }
+            }
+        }
+        Ok(edges.len())
+    }
+
+    /// Samples the interior of every projected shape (the body regions of the region
+    /// cue, eq. 1) on a grid of `spacing_px` pixels into `out` (cleared first); returns
+    /// their number. Capsules give rows across the trapezoid of [`Self::project_edges`],
+    /// spheres the grid points inside their circle, boxes those inside the hull of their
+    /// corners. Overlapping shapes are sampled once each.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless `spacing_px` is finite and ≥ 0.25.
+    pub fn project_regions(
+        &self,
+        view: &CameraView,
+        spacing_px: f64,
+        ws: &mut ModelWorkspace,
+        out: &mut Vec<Point2<f64>>,
+    ) -> Result<usize> {
+        if !(spacing_px.is_finite() && spacing_px >= 0.25) {
+            return Err(Error::InvalidParameter {
+                name: "spacing_px",
+                value: spacing_px,
+                reason: "must be finite and at least 0.25 px",
+            });
+        }
+        out.clear();
+        let ModelWorkspace {
+            poses,
+            corners,
+            hull,
+            ..
+        } = ws;
+        for (outline, world_from_local) in self.outlines.iter().zip(poses.world_from_local()) {
+            let camera_from_local = view.camera_from_world * world_from_local;
+            match *outline {
+                Outline::Capsule {
+                    half_height,
+                    radius,
+                } => {
+                    let a = camera_from_local * Point3::new(0.0, half_height, 0.0);
+                    let b = camera_from_local * Point3::new(0.0, -half_height, 0.0);
+                    let (Some(pa), Some(pb)) = (
+                        view.pixel_of_camera_point(&a),
+                        view.pixel_of_camera_point(&b),
+                    ) else {
+                        continue;
+                    };
+                    let d = pb - pa;
+                    let len = d.norm();
+                    if len < 1e-9 {
+                        let z = a.z.min(b.z);
+                        sample_disc(pa, view.projected_radius(radius, z), spacing_px, out);
+                        continue;
+                    }
+                    let normal = Vector2::new(-d.y, d.x) / len;
+                    let (ra, rb) = (
+                        view.projected_radius(radius, a.z),
+                        view.projected_radius(radius, b.z),
+                    );
+                    let steps = ((len / spacing_px).round() as usize).max(1);
+                    for k in 0..steps {
+                        let t = (k as f64 + 0.5) / steps as f64;
+                        let c = pa + d * t;
+                        let r = ra + (rb - ra) * t;
+                        let across = ((2.0 * r / spacing_px).round() as usize).max(1);
+                        for m in 0..across {
+                            let u = -r + (m as f64 + 0.5) * (2.0 * r / across as f64);
+                            out.push(c + normal * u);
+                        }
+                    }
+                }
+                Outline::Sphere { radius } => {
+                    let c = camera_from_local * Point3::origin();
+                    if let Some(pc) = view.pixel_of_camera_point(&c) {
+                        sample_disc(pc, view.projected_radius(radius, c.z), spacing_px, out);
+                    }
+                }
+                Outline::Box { half_extents: h } => {
+                    corners.clear();
+                    for k in 0..8u8 {
+                        let s = |bit: u8| if k & bit == 0 { -1.0 } else { 1.0 };
+                        let p = camera_from_local * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
+                        if let Some(px) = view.pixel_of_camera_point(&p) {
+                            corners.push(px);
+                        }
+                    }
+                    if corners.len() < 8 {
+                        continue;
+                    }
+                    convex_hull(corners, hull);
+                    let (mut x0, mut y0, mut x1, mut y1) = (
+                        f64::INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::NEG_INFINITY,
+                    );
+                    for p in hull.iter() {
+                        x0 = x0.min(p.x);
+                        y0 = y0.min(p.y);
+                        x1 = x1.max(p.x);
+                        y1 = y1.max(p.y);
+                    }
+                    let (nx, ny) = (
+                        ((x1 - x0) / spacing_px).ceil().max(1.0) as usize,
+                        ((y1 - y0) / spacing_px).ceil().max(1.0) as usize,
+                    );
+                    for iy in 0..ny {
+                        for ix in 0..nx {
+                            let p = Point2::new(
+                                x0 + (ix as f64 + 0.5) * spacing_px,
+                                y0 + (iy as f64 + 0.5) * spacing_px,
+                            );
+                            if inside_convex(hull, &p) {
+                                out.push(p);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(out.len())
+    }
+}
+
+/// Grid points every `spacing` px inside a disc (at least its centre).
+fn sample_disc(c: Point2<f64>, r: f64, spacing: f64, out: &mut Vec<Point2<f64>>) {
+    let n = (r / spacing).floor() as i64;
+    let start = out.len();
+    for iy in -n..=n {
+        for ix in -n..=n {
+            let (dx, dy) = (ix as f64 * spacing, iy as f64 * spacing);
+            if dx * dx + dy * dy <= r * r {
+                out.push(Point2::new(c.x + dx, c.y + dy));
+            }
+        }
+    }
+    if out.len() == start {
+        out.push(c);
+    }
+}
+
+/// Whether `p` lies inside (or on) the convex polygon `hull` (either orientation).
+fn inside_convex(hull: &[Point2<f64>], p: &Point2<f64>) -> bool {
+    let n = hull.len();
+    if n < 3 {
+        return false;
+    }
+    let mut sign = 0.0f64;
+    for k in 0..n {
+        let (a, b) = (hull[k], hull[(k + 1) % n]);
+        let c = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+        if c != 0.0 {
+            if sign == 0.0 {
+                sign = c.signum();
+            } else if c.signum() != sign {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Points every `spacing` px along `p0 → p1`, at the centres of equal steps (at least
+/// one point).
+fn sample_segment(p0: Point2<f64>, p1: Point2<f64>, spacing: f64, out: &mut Vec<Point2<f64>>) {
+    let d = p1 - p0;
+    let n = ((d.norm() / spacing).round() as usize).max(1);
+    let step = d / n as f64;
+    let mut p = p0 + step * 0.5;
+    for _ in 0..n {
+        out.push(p);
+        p += step;
+    }
+}
+
+/// Points every `spacing` px round a circle (at least 8).
+fn sample_circle(c: Point2<f64>, r: f64, spacing: f64, out: &mut Vec<Point2<f64>>) {
+    let n = ((std::f64::consts::TAU * r / spacing).round() as usize).max(8);
+    let step = std::f64::consts::TAU / n as f64;
+    for k in 0..n {
+        let (s, co) = (k as f64 * step).sin_cos();
+        out.push(Point2::new(c.x + r * co, c.y + r * s));
+    }
+}
+
+/// The convex hull of `points` (Andrew's monotone chain), without repeating the first
+/// point. `points` is sorted in place.
+fn convex_hull(points: &mut [Point2<f64>], hull: &mut Vec<Point2<f64>>) {
+    hull.clear();
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    };
+    let push = |hull: &mut Vec<Point2<f64>>, start: usize, p: Point2<f64>| {
+        while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+        {
+            hull.pop();
+        }
+        hull.push(p);
+    };
+    for &p in points.iter() {
+        push(hull, 0, p);
+    }
+    // The upper chain starts from the lower chain's last point.
+    let start = hull.len().saturating_sub(1);
+    for &p in points.iter().rev().skip(1) {
+        push(hull, start, p);
+    }
+    hull.pop();
+}

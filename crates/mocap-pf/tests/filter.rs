@@ -1,0 +1,261 @@
+//! The particle filter on a static pose whose observation is synthesised from the model
+//! itself (edge map drawn from the true pose's silhouette edges, entities from its
+//! forward kinematics): it converges from a perturbed start, it is deterministic for
+//! any thread count, and bad input is handled.
+
+#![allow(clippy::unwrap_used)]
+
+use mocap_pf::cues::MapRef;
+use mocap_pf::filter::{
+    CueSet, FilterParams, NoiseParams, Observation, ParticleFilter, Prior, ViewObservation,
+};
+use mocap_pf::model::{CameraView, UpperBody};
+use mocap_pf::Error;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
+use oac_core::{Camera, Intrinsics};
+
+const W: usize = 320;
+const H: usize = 240;
+
+/// A camera at `(0, y, 1.4)` looking along the world +x (camera x = −world y, camera
+/// y = −world z).
+fn camera(y: f64) -> Camera {
+    let k = Intrinsics::new(300.0, 300.0, 160.0, 120.0).unwrap();
+    let r = Rotation3::from_matrix_unchecked(Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    let pose = Isometry3::from_parts(
+        Translation3::new(0.0, y, 1.4),
+        UnitQuaternion::from_rotation_matrix(&r),
+    );
+    Camera::new(k, W as u32, H as u32, pose).unwrap()
+}
+
+/// The person 2.2 m in front, facing the cameras, arms raised a little.
+fn truth(body: &UpperBody) -> Vec<f64> {
+    let mut q = body.model().neutral_configuration();
+    q[0] = 2.2;
+    q[2] = 0.93;
+    q[3] = std::f64::consts::PI;
+    for (name, v) in [
+        ("l_shoulder_abd", 0.5),
+        ("r_shoulder_abd", 0.3),
+        ("l_elbow_flex", 0.9),
+        ("r_shoulder_flex", 0.6),
+    ] {
+        q[body.model().dof_index(name).unwrap()] = v;
+    }
+    q
+}
+
+/// A spread edge map of the true pose: 1 on the edges, 0.5 next to them.
+fn edge_map(body: &UpperBody, view: &CameraView, q: &[f64]) -> Vec<f32> {
+    let mut ws = body.new_workspace();
+    body.pose(q, &mut ws).unwrap();
+    body.project_edges(view, 0.5, &mut ws).unwrap();
+    let mut map = vec![0.0f32; W * H];
+    for p in ws.edges() {
+        let (x, y) = ((p.x + 0.5).floor() as i64, (p.y + 0.5).floor() as i64);
+        for dy in -1..=1i64 {
+            for dx in -1..=1i64 {
+                let (u, v) = (x + dx, y + dy);
+                if u >= 0 && v >= 0 && (u as usize) < W && (v as usize) < H {
+                    let value = if dx == 0 && dy == 0 { 1.0 } else { 0.5 };
+                    let m = &mut map[v as usize * W + u as usize];
+                    *m = m.max(value);
+                }
+            }
+        }
+    }
+    map
+}
+
+fn params(particles: usize) -> FilterParams {
+    FilterParams {
+        particles,
+        cues: Default::default(),
+        cue_set: CueSet::PAPER,
+        edge_spacing_px: 3.0,
+        region_spacing_px: 4.0,
+        velocity_factor: 0.0,
+        noise: NoiseParams::default(),
+        prior: Prior {
+            base_centre: Point3::new(2.2, 0.0, 0.93),
+            base_half_extent: [0.2, 0.2, 0.05],
+            yaw_rad: std::f64::consts::PI,
+            yaw_half_range_rad: 0.3,
+        },
+    }
+}
+
+struct Scene {
+    body: UpperBody,
+    views: [CameraView; 2],
+    maps: [Vec<f32>; 2],
+    q: Vec<f64>,
+    entities: [Point3<f64>; 3],
+}
+
+fn scene() -> Scene {
+    let body = UpperBody::paper().unwrap();
+    let q = truth(&body);
+    let views = [
+        CameraView::new(&camera(0.055), 0.1).unwrap(),
+        CameraView::new(&camera(-0.055), 0.1).unwrap(),
+    ];
+    let maps = [
+        edge_map(&body, &views[0], &q),
+        edge_map(&body, &views[1], &q),
+    ];
+    let mut ws = body.new_workspace();
+    body.pose(&q, &mut ws).unwrap();
+    let entities = body.entities(&ws).unwrap();
+    Scene {
+        body,
+        views,
+        maps,
+        q,
+        entities,
+    }
+}
+
+fn run(scene: &Scene, filter: &mut ParticleFilter, frames: usize) -> Vec<f64> {
+    let views = [
+        ViewObservation {
+            view: &scene.views[0],
+            gradient: MapRef::new(&scene.maps[0], W, H).unwrap(),
+            foreground: None,
+        },
+        ViewObservation {
+            view: &scene.views[1],
+            gradient: MapRef::new(&scene.maps[1], W, H).unwrap(),
+            foreground: None,
+        },
+    ];
+    let obs = Observation {
+        views: &views,
+        entities: scene.entities.map(Some),
+    };
+    let mut last = None;
+    for _f in 0..frames {
+        let e = filter.step(&obs).unwrap();
+        if std::env::var("DIAG").is_ok() {
+            eprintln!(
+                "frame {_f}: edge {:.3} ess {:.1} scale {:.2} err mean {:.3} best {:.3}",
+                e.best_edge_error,
+                e.effective_sample_size,
+                e.noise_scale,
+                hand_error(scene, &e.mean),
+                hand_error(scene, &e.best)
+            );
+        }
+        last = Some(e);
+    }
+    last.unwrap().mean
+}
+
+fn hand_error(scene: &Scene, q: &[f64]) -> f64 {
+    let mut ws = scene.body.new_workspace();
+    scene.body.pose(q, &mut ws).unwrap();
+    let e = scene.body.entities(&ws).unwrap();
+    (0..3)
+        .map(|i| (e[i] - scene.entities[i]).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_filter_converges_on_a_static_pose_from_a_perturbed_start() {
+    let s = scene();
+    let mut filter = ParticleFilter::new(s.body.clone(), params(400), 7).unwrap();
+    let mut start = s.q.clone();
+    start[0] += 0.08;
+    start[1] -= 0.06;
+    for (k, v) in start.iter_mut().enumerate().skip(6) {
+        *v += if k % 2 == 0 { 0.25 } else { -0.25 };
+    }
+    s.body.model().clamp(&mut start);
+    let before = hand_error(&s, &start);
+    filter.initialise_at(&start).unwrap();
+    let mean = run(&s, &mut filter, 40);
+    let after = hand_error(&s, &mean);
+    assert!(before > 0.1, "the start is off by {before} m");
+    assert!(
+        after < 0.04,
+        "after 40 frames the worst entity is {after} m off (start {before} m)"
+    );
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let s = scene();
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut f = ParticleFilter::new(s.body.clone(), params(100), 3).unwrap();
+            f.initialise();
+            run(&s, &mut f, 3)
+        })
+    };
+    assert_eq!(go(1), go(2));
+}
+
+#[test]
+fn bad_input_is_an_error_and_zero_weights_reinitialise() {
+    let s = scene();
+    assert!(matches!(
+        ParticleFilter::new(s.body.clone(), params(0), 1),
+        Err(Error::Empty { .. })
+    ));
+    let mut p = params(10);
+    p.edge_spacing_px = 0.0;
+    assert!(matches!(
+        ParticleFilter::new(s.body.clone(), p, 1),
+        Err(Error::InvalidParameter { .. })
+    ));
+    let mut f = ParticleFilter::new(s.body.clone(), params(10), 1).unwrap();
+    let obs = Observation {
+        views: &[],
+        entities: [None; 3],
+    };
+    assert!(matches!(f.step(&obs), Err(Error::Empty { .. }))); // not initialised
+    f.initialise();
+    assert!(matches!(f.step(&obs), Err(Error::Empty { .. }))); // no views
+    assert!(matches!(
+        f.initialise_at(&[0.0; 3]),
+        Err(Error::DimensionMismatch { .. })
+    ));
+    // An observed entity with NaN is rejected.
+    let map = vec![0.0f32; W * H];
+    let views = [ViewObservation {
+        view: &s.views[0],
+        gradient: MapRef::new(&map, W, H).unwrap(),
+        foreground: None,
+    }];
+    let bad = Observation {
+        views: &views,
+        entities: [Some(Point3::new(f64::NAN, 0.0, 0.0)), None, None],
+    };
+    assert!(matches!(f.step(&bad), Err(Error::NonFinite { .. })));
+    // Far-off entities make every weight underflow to zero in linear terms; in log
+    // space the filter still normalises, and the estimate is finite.
+    let far = Observation {
+        views: &views,
+        entities: [Some(Point3::new(1e150, 0.0, 0.0)), None, None],
+    };
+    let e = f.step(&far).unwrap();
+    assert!(e.mean.iter().all(|v| v.is_finite()));
+    // An infinite squared distance gives -inf for every particle: the filter
+    // re-initialises from its prior instead of producing NaN.
+    let inf = Observation {
+        views: &views,
+        entities: [Some(Point3::new(1e200, 0.0, 0.0)), None, None],
+    };
+    let e = f.step(&inf).unwrap();
+    assert!(e.reinitialised);
+    assert!(e.mean.iter().all(|v| v.is_finite()));
+}

@@ -1,0 +1,159 @@
+//! The upper-body model: the paper's 14 DOF, the entity points, and the projection of
+//! known shapes' silhouette edges (hand-computed pinhole geometry).
+
+#![allow(clippy::unwrap_used)]
+
+use mocap_pf::model::{CameraView, UpperBody};
+use mocap_pf::Error;
+use nalgebra::{Isometry3, Point2};
+use oac_core::{Camera, Intrinsics};
+use robot_model::Model;
+
+/// A 640 × 480 camera with f = 500 px at the world origin, looking along the world z
+/// (camera frame = world frame).
+fn camera() -> Camera {
+    let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0).unwrap();
+    Camera::new(k, 640, 480, Isometry3::identity()).unwrap()
+}
+
+/// A model of one link with one shape (URDF `geometry`) on a floating base, plus the
+/// three entity points the model needs.
+fn single_shape(geometry: &str, rpy: &str) -> UpperBody {
+    let urdf = format!(
+        r#"<robot name="t">
+  <link name="world"/>
+  <link name="body"><collision><origin xyz="0 0 0" rpy="{rpy}"/><geometry>{geometry}</geometry></collision></link>
+  <joint name="base" type="floating"><parent link="world"/><child link="body"/></joint>
+  <link name="marker_l_palm"/><joint name="j1" type="fixed"><parent link="body"/><child link="marker_l_palm"/><origin xyz="0.1 0 0"/></joint>
+  <link name="marker_r_palm"/><joint name="j2" type="fixed"><parent link="body"/><child link="marker_r_palm"/><origin xyz="-0.1 0 0"/></joint>
+  <link name="marker_head"/><joint name="j3" type="fixed"><parent link="body"/><child link="marker_head"/><origin xyz="0 -0.2 0"/></joint>
+</robot>"#
+    );
+    UpperBody::from_model(Model::from_urdf_str(&urdf).unwrap()).unwrap()
+}
+
+/// Floating-base configuration: translation (x, y, z), no rotation.
+fn at(x: f64, y: f64, z: f64) -> Vec<f64> {
+    vec![x, y, z, 0.0, 0.0, 0.0]
+}
+
+#[test]
+fn the_paper_model_has_14_dof_and_its_entities_where_a_body_has_them() {
+    let body = UpperBody::paper().unwrap();
+    assert_eq!(body.dof(), 14);
+    let mut ws = body.new_workspace();
+    let q = body.model().neutral_configuration();
+    body.pose(&q, &mut ws).unwrap();
+    let [left, right, head] = body.entities(&ws).unwrap();
+    // Standing neutral pose (docs/models.md): x forward, y left, z up; arms hanging.
+    assert!(left.y > 0.15 && right.y < -0.15, "{left} {right}");
+    assert!(head.z > left.z + 0.5 && head.z > right.z + 0.5);
+    assert!((left.z - right.z).abs() < 1e-9 && (left.x - right.x).abs() < 1e-9);
+}
+
+#[test]
+fn a_capsule_across_the_view_projects_to_two_parallel_lines() {
+    // URDF capsules run along their z: rotate it by 90° about y to lie along the
+    // camera's x. Radius 0.1 m, cap centres 1.0 m apart, 2 m in front of the camera.
+    let body = single_shape(
+        r#"<capsule radius="0.1" length="1.0"/>"#,
+        "0 1.5707963267948966 0",
+    );
+    let view = CameraView::new(&camera(), 0.05).unwrap();
+    let mut ws = body.new_workspace();
+    body.pose(&at(0.0, 0.0, 2.0), &mut ws).unwrap();
+    let n = body.project_edges(&view, 2.0, &mut ws).unwrap();
+    // Cap centres at x = ±0.5 m, z = 2 m → u = 320 ± 500·0.5/2 = 195 … 445 (250 px);
+    // the sides are f·r/z = 25 px above and below the centre row v = 240.
+    assert_eq!(n, 2 * 125, "250 px per side at 2 px spacing");
+    for p in ws.edges() {
+        assert!(
+            (p.y - 240.0).abs() - 25.0 < 1e-9 && (p.y - 240.0).abs() > 25.0 - 1e-9,
+            "{p}"
+        );
+        assert!(p.x > 195.0 && p.x < 445.0, "{p}");
+    }
+    let above = ws.edges().iter().filter(|p| p.y < 240.0).count();
+    assert_eq!(above, 125);
+}
+
+#[test]
+fn a_receding_capsule_projects_to_a_trapezoid() {
+    // Along the optical axis, tilted: from z = 1.5 to z = 2.5 at x = 0.3 m offset
+    // in x; the side offsets are f·r/z at each end.
+    let body = single_shape(r#"<capsule radius="0.05" length="1.0"/>"#, "0 0 0");
+    let view = CameraView::new(&camera(), 0.05).unwrap();
+    let mut ws = body.new_workspace();
+    body.pose(&at(0.3, 0.0, 2.0), &mut ws).unwrap();
+    body.project_edges(&view, 1.0, &mut ws).unwrap();
+    // The cap centres project to u = 320 + 500·0.3/z: z = 1.5 → 420, z = 2.5 → 380,
+    // both on v = 240, so the side lines are offset in v by ±500·0.05/z: ±16.7 … ±10.
+    for p in ws.edges() {
+        let t = (420.0 - p.x) / 40.0; // 0 at the near end, 1 at the far end
+        assert!((-0.01..=1.01).contains(&t), "{p}");
+        let z = 1.5 + t; // u is linear in 1/z, so recover z from u exactly:
+        let z_exact = 500.0 * 0.3 / (p.x - 320.0);
+        let offset = 25.0 / z_exact;
+        assert!(
+            ((p.y - 240.0).abs() - offset).abs() < 0.2,
+            "{p}: offset {offset} at z {z_exact} (linear guess {z})"
+        );
+    }
+}
+
+#[test]
+fn a_sphere_projects_to_a_circle_and_a_box_to_its_hull() {
+    let view = CameraView::new(&camera(), 0.05).unwrap();
+    let sphere = single_shape(r#"<sphere radius="0.1"/>"#, "0 0 0");
+    let mut ws = sphere.new_workspace();
+    sphere.pose(&at(0.0, 0.0, 1.0), &mut ws).unwrap();
+    let n = sphere.project_edges(&view, 2.0, &mut ws).unwrap();
+    // Radius 500·0.1/1 = 50 px: circumference 314 px → 157 samples.
+    assert_eq!(n, 157);
+    for p in ws.edges() {
+        assert!(((p - Point2::new(320.0, 240.0)).norm() - 50.0).abs() < 1e-9);
+    }
+    // A 0.2 m cube 2 m away, facing the camera: the hull of its 8 corners is the front
+    // face's square (near face at z = 1.9 m: 500·0.1/1.9 = 26.3 px half side).
+    let cube = single_shape(r#"<box size="0.2 0.2 0.2"/>"#, "0 0 0");
+    let mut ws = cube.new_workspace();
+    cube.pose(&at(0.0, 0.0, 2.0), &mut ws).unwrap();
+    cube.project_edges(&view, 1.0, &mut ws).unwrap();
+    let h = 500.0 * 0.1 / 1.9;
+    for p in ws.edges() {
+        let (dx, dy) = ((p.x - 320.0).abs(), (p.y - 240.0).abs());
+        assert!(dx <= h + 1e-9 && dy <= h + 1e-9);
+        assert!(
+            (dx - h).abs() < 1e-9 || (dy - h).abs() < 1e-9,
+            "{p} not on the square"
+        );
+    }
+    assert_eq!(ws.edges().len(), 4 * (2.0 * h).round() as usize);
+}
+
+#[test]
+fn shapes_behind_the_camera_are_skipped_and_bad_input_is_an_error() {
+    let view = CameraView::new(&camera(), 0.05).unwrap();
+    let sphere = single_shape(r#"<sphere radius="0.1"/>"#, "0 0 0");
+    let mut ws = sphere.new_workspace();
+    sphere.pose(&at(0.0, 0.0, -1.0), &mut ws).unwrap();
+    assert_eq!(sphere.project_edges(&view, 2.0, &mut ws).unwrap(), 0);
+    assert!(matches!(
+        sphere.project_edges(&view, 0.0, &mut ws),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        CameraView::new(&camera(), f64::NAN),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        sphere.pose(&[0.0; 3], &mut ws),
+        Err(Error::Robot(_))
+    ));
+    // A model without the entity points is rejected.
+    let bare = Model::from_urdf_str(
+        r#"<robot name="b"><link name="a"><collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>"#,
+    )
+    .unwrap();
+    assert!(matches!(UpperBody::from_model(bare), Err(Error::Robot(_))));
+}
