@@ -7,6 +7,7 @@ pub mod error;
 pub mod filter;
 pub mod image;
 pub mod model;
+pub mod motion;
 
 pub use blobs::{
     BlobExtractor, BlobParams, BlobTracker, BodyPart, StereoBlobParams, StereoBlobTracker,

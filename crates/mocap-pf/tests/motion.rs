@@ -1,0 +1,138 @@
+//! The scripted motions move the hands the way their names say, at human speeds, within
+//! the joint limits.
+
+#![allow(clippy::unwrap_used)]
+
+use mocap_pf::model::UpperBody;
+use mocap_pf::motion::{scripted_motion, Placement, ScriptedMotion};
+use mocap_pf::Error;
+use nalgebra::Point3;
+use oac_core::rng::rng_from_seed;
+
+const RATE: f64 = 25.0;
+
+/// Left hand, right hand, head per frame.
+fn entities(body: &UpperBody, qs: &[Vec<f64>]) -> Vec<[Point3<f64>; 3]> {
+    let mut ws = body.new_workspace();
+    qs.iter()
+        .map(|q| {
+            body.pose(q, &mut ws).unwrap();
+            body.entities(&ws).unwrap()
+        })
+        .collect()
+}
+
+fn peak_speed(track: &[Point3<f64>]) -> f64 {
+    track
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm() * RATE)
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn scripted_motions_do_what_their_names_say() {
+    let body = UpperBody::paper().unwrap();
+    let place = Placement {
+        pelvis: [2.2, 0.0, 0.93],
+        yaw_rad: std::f64::consts::PI,
+    };
+    for seed in 0..3 {
+        for motion in ScriptedMotion::ALL {
+            let mut rng = rng_from_seed(seed);
+            let qs = scripted_motion(&body, motion, &place, 150, RATE, &mut rng).unwrap();
+            assert_eq!(qs.len(), 150);
+            for q in &qs {
+                body.model().check_limits(q).unwrap();
+            }
+            let e = entities(&body, &qs);
+            let track = |i: usize| e.iter().map(|f| f[i]).collect::<Vec<_>>();
+            let (l, r, head) = (track(0), track(1), track(2));
+            let name = motion.name();
+            match motion {
+                ScriptedMotion::Stand => {
+                    assert!(peak_speed(&l) < 0.1 && peak_speed(&r) < 0.1, "{name}");
+                }
+                ScriptedMotion::Waving => {
+                    // The right hand ends up above the shoulders (≈ head height) and
+                    // swings 10–30 cm sideways at 1–2 m/s.
+                    let late = &r[60..];
+                    assert!(
+                        late.iter().all(|p| p.z > head[0].z - 0.15),
+                        "{name}: {:?}",
+                        late[0]
+                    );
+                    let ys: Vec<f64> = late.iter().map(|p| p.y).collect();
+                    let span = ys.iter().cloned().fold(f64::MIN, f64::max)
+                        - ys.iter().cloned().fold(f64::MAX, f64::min);
+                    assert!((0.1..0.35).contains(&span), "{name}: span {span}");
+                    assert!(
+                        (0.5..2.5).contains(&peak_speed(&r)),
+                        "{name}: {}",
+                        peak_speed(&r)
+                    );
+                }
+                ScriptedMotion::Reaching => {
+                    // Each hand comes ≥ 25 cm towards the cameras (−x for yaw π).
+                    for (hand, t) in [(&r, "right"), (&l, "left")] {
+                        let forward = hand[0].x - hand.iter().map(|p| p.x).fold(f64::MAX, f64::min);
+                        assert!(forward > 0.25, "{name}: {t} hand only {forward} m forward");
+                    }
+                }
+                ScriptedMotion::Fast => {
+                    let v = peak_speed(&l).max(peak_speed(&r));
+                    assert!((2.0..6.0).contains(&v), "{name}: peak hand speed {v} m/s");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn motions_are_deterministic_and_bad_settings_are_errors() {
+    let body = UpperBody::paper().unwrap();
+    let place = Placement {
+        pelvis: [2.2, 0.0, 0.93],
+        yaw_rad: std::f64::consts::PI,
+    };
+    let a = scripted_motion(
+        &body,
+        ScriptedMotion::Fast,
+        &place,
+        20,
+        RATE,
+        &mut rng_from_seed(4),
+    )
+    .unwrap();
+    let b = scripted_motion(
+        &body,
+        ScriptedMotion::Fast,
+        &place,
+        20,
+        RATE,
+        &mut rng_from_seed(4),
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    assert!(matches!(
+        scripted_motion(
+            &body,
+            ScriptedMotion::Fast,
+            &place,
+            0,
+            RATE,
+            &mut rng_from_seed(4)
+        ),
+        Err(Error::Empty { .. })
+    ));
+    assert!(matches!(
+        scripted_motion(
+            &body,
+            ScriptedMotion::Fast,
+            &place,
+            5,
+            0.0,
+            &mut rng_from_seed(4)
+        ),
+        Err(Error::InvalidParameter { .. })
+    ));
+}
