@@ -42,6 +42,10 @@ pub const UPPER_BODY_URDF: &str = include_str!("../../../datasets/models/human_u
 /// The joints the paper's 14-DOF model locks (at 0 rad).
 pub const LOCKED_JOINTS: [&str; 4] = ["l_wrist_flex", "l_wrist_dev", "r_wrist_flex", "r_wrist_dev"];
 
+/// Smallest bounding radius (m) of the shapes [`UpperBody::paper`] outlines: the palm
+/// box (7.2 cm) is outlined, the finger boxes (4.4–4.6 cm) and the thumb (5.4 cm) are not.
+pub const PAPER_MIN_OUTLINE_RADIUS_M: f64 = 0.06;
+
 /// The model points of `f_1, f_2, f_3` (§III-D): left hand, right hand, head, in the
 /// order of [`crate::blobs::BodyPart`].
 /// They are the URDF's `marker_l_palm`, `marker_r_palm` and `marker_head` links, which
@@ -171,19 +175,57 @@ impl ModelWorkspace {
 pub struct UpperBody {
     model: Model,
     shapes: BodyShapes,
-    outlines: Vec<Outline>,
+    /// `(shape index, outline)` of the outlined shapes.
+    outlines: Vec<(usize, Outline)>,
     entity_points: [usize; 3],
 }
 
 impl UpperBody {
-    /// The paper's 14-DOF model: the embedded URDF with [`LOCKED_JOINTS`] locked at 0.
+    /// The paper's 14-DOF model: the embedded URDF with [`LOCKED_JOINTS`] locked at 0,
+    /// outlining the shapes of at least [`PAPER_MIN_OUTLINE_RADIUS_M`] (trunk, neck,
+    /// head, arms and palms; not the fingers and the thumb, which are 2–3 px wide at
+    /// 320 × 240 and which the skin blobs cover).
     ///
     /// # Errors
     /// Model errors ([`Error::Robot`]); none for the embedded URDF.
     pub fn paper() -> Result<Self> {
         let full = Model::from_urdf_str(UPPER_BODY_URDF)?;
         let locks: Vec<(&str, f64)> = LOCKED_JOINTS.iter().map(|&j| (j, 0.0)).collect();
-        Self::from_model(full.with_locked_joints(&locks)?)
+        Self::from_model(full.with_locked_joints(&locks)?)?
+            .with_min_outline_radius(PAPER_MIN_OUTLINE_RADIUS_M)
+    }
+
+    /// Outlines (for edges and regions) only the shapes whose bounding radius
+    /// ([`robot_model::BodyShape::bounding_radius`]) is at least `radius_m`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a negative or non-finite radius, [`Error::Empty`]
+    /// if no shape is left.
+    pub fn with_min_outline_radius(mut self, radius_m: f64) -> Result<Self> {
+        if !(radius_m.is_finite() && radius_m >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "radius_m",
+                value: radius_m,
+                reason: "must be finite and non-negative",
+            });
+        }
+        let shapes = self.shapes.shapes();
+        self.outlines.retain(|(k, _)| {
+            shapes
+                .get(*k)
+                .is_some_and(|s| s.bounding_radius() >= radius_m)
+        });
+        if self.outlines.is_empty() {
+            return Err(Error::Empty {
+                what: "outlined shapes",
+            });
+        }
+        Ok(self)
+    }
+
+    /// How many shapes are outlined.
+    pub fn outlined_shapes(&self) -> usize {
+        self.outlines.len()
     }
 
     /// A model with the points of [`ENTITY_POINTS`] and any box, sphere, capsule or
@@ -202,20 +244,26 @@ impl UpperBody {
         let outlines = shapes
             .shapes()
             .iter()
-            .map(|s| match *s.primitive() {
-                Primitive::Ball { radius } => Outline::Sphere { radius },
-                Primitive::Cuboid { half_extents } => Outline::Box { half_extents },
-                Primitive::Cylinder {
-                    half_height,
-                    radius,
-                }
-                | Primitive::Capsule {
-                    half_height,
-                    radius,
-                } => Outline::Capsule {
-                    half_height,
-                    radius,
-                },
+            .enumerate()
+            .map(|(k, s)| {
+                (
+                    k,
+                    match *s.primitive() {
+                        Primitive::Ball { radius } => Outline::Sphere { radius },
+                        Primitive::Cuboid { half_extents } => Outline::Box { half_extents },
+                        Primitive::Cylinder {
+                            half_height,
+                            radius,
+                        }
+                        | Primitive::Capsule {
+                            half_height,
+                            radius,
+                        } => Outline::Capsule {
+                            half_height,
+                            radius,
+                        },
+                    },
+                )
             })
             .collect();
         let mut entity_points = [0; 3];
@@ -307,9 +355,12 @@ impl UpperBody {
             ..
         } = ws;
         edges.clear();
-        for (outline, world_from_local) in self.outlines.iter().zip(poses.world_from_local()) {
+        for &(shape, outline) in &self.outlines {
+            let Some(world_from_local) = poses.world_from_local().get(shape) else {
+                continue;
+            };
             let camera_from_local = view.camera_from_world * world_from_local;
-            match *outline {
+            match outline {
                 Outline::Capsule {
                     half_height,
                     radius,
@@ -405,9 +456,12 @@ impl UpperBody {
             hull,
             ..
         } = ws;
-        for (outline, world_from_local) in self.outlines.iter().zip(poses.world_from_local()) {
+        for &(shape, outline) in &self.outlines {
+            let Some(world_from_local) = poses.world_from_local().get(shape) else {
+                continue;
+            };
             let camera_from_local = view.camera_from_world * world_from_local;
-            match *outline {
+            match outline {
                 Outline::Capsule {
                     half_height,
                     radius,

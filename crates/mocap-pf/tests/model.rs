@@ -41,6 +41,10 @@ fn at(x: f64, y: f64, z: f64) -> Vec<f64> {
 fn the_paper_model_has_14_dof_and_its_entities_where_a_body_has_them() {
     let body = UpperBody::paper().unwrap();
     assert_eq!(body.dof(), 14);
+    // Trunk (2 boxes, shoulder capsule), neck, head, 2 × (upper arm, forearm, palm):
+    // the finger boxes and thumbs are too thin to outline at 320 × 240.
+    assert_eq!(body.outlined_shapes(), 11);
+    assert_eq!(body.shapes().shape_count(), 17);
     let mut ws = body.new_workspace();
     let q = body.model().neutral_configuration();
     body.pose(&q, &mut ws).unwrap();
