@@ -1,489 +1,80 @@
-//! Ray-cast rendering of a hand model (and occluding objects) into a calibrated
-//! camera or stereo rig, and extraction of the hand's outer contour with ground
-//! truth: the rendering half of the synthetic stereo hand-sequence generator.
+//! Rendering of the hand (and occluding objects) into a calibrated camera or stereo
+//! rig, and extraction of the hand's outer contour with ground truth: the rendering
+//! half of the synthetic stereo hand-sequence generator.
 //!
-//! # Scene
+//! # Scene and rendering
 //!
-//! A [`Scene`] is an articulated hand — any `robot_model::Model`, in practice
-//! `datasets/models/human_hand.urdf` — whose collision shapes
-//! ([`robot_model::BodyShapes`]: boxes, spheres, cylinders, capsules) are placed by a
-//! kinematic [`State`], plus rigid [`SceneObject`]s (boxes, cylinders, capsules,
-//! spheres with world poses: the cup or box being manipulated) that can occlude it.
-//!
-//! # Rendering
-//!
-//! [`Renderer::render`] casts one ray through the centre of every pixel that can see a
-//! shape into a reusable [`ViewBuffers`]: per pixel a label ([`LABEL_BACKGROUND`],
-//! [`LABEL_HAND`], [`LABEL_OBJECT`]), the depth of the first hit, its world point and
-//! which hand link or object it belongs to. Conventions follow `oac_core::camera`:
-//! camera x right, y down, z forward; pixel `(0, 0)` is the centre of the top-left
-//! pixel; a pixel's ray is that of [`Camera::ray`] (observed pixels, so lens
-//! distortion is honoured). `depth_m` is the camera-frame **z** of the hit (as in
-//! [`Camera::back_project`]), not the distance along the ray.
-//!
-//! Per view, each shape gets its bounding sphere in the camera frame; spheres behind
-//! the near plane ([`NEAR_M`]) are culled, the others give the exact pixel rectangle
-//! of their projection (the tangent cone of the sphere; with distortion, the
-//! distorted image of that rectangle's border, sampled, plus one pixel). Only pixels
-//! inside these rectangles are cast. Per pixel, shapes are tried in order of their
-//! nearest possible depth, skipped when the ray misses their bounding sphere, and the
-//! search stops as soon as no remaining shape can be nearer than the best hit. Hits
-//! are analytic (quadric roots and slabs in each shape's local frame), in `f64`.
-//! Measured on the 26-DOF hand 0.5 m from a 640 × 480, f = 500 px camera (14 k hand
-//! pixels in a 142 × 207 rectangle; release build, 2 cores): 1.0 ms per view on one
-//! thread, 0.65 ms on two, 2.7 / 1.5 ms with radial distortion (one undistortion per
-//! pixel). The same pixels cast with parry3d-f64's `RayCast` on
-//! `BodyShape::parry()` (same bounding-sphere culling, no depth-ordered early exit)
-//! took 2.3 ms on one thread, with the same labels and depths within 5e-13 m; hence
-//! the closed forms.
-//!
-//! A surface is seen where the ray *enters* a shape beyond the near plane: a shape
-//! that contains the camera, or the part of one cut by the near plane, is not drawn.
-//! Where shapes overlap (at the joints of the hand) the nearest entry wins, which is
-//! the surface of their union.
-//!
-//! Rows are rendered in parallel with rayon; each pixel is computed independently
-//! from the same inputs, so the buffers are bit-identical for any thread count. After
-//! the first frame of a given image size nothing is allocated: a render resets only
-//! the rectangle the previous one wrote.
+//! The ray-casting renderer is `robot_model::render`, re-exported here: a [`Scene`]
+//! is the hand model — `datasets/models/human_hand.urdf` — with its collision shapes
+//! placed by a kinematic state, plus rigid [`SceneObject`]s (the cup or box being
+//! manipulated, the sleeve) that can occlude it. [`Renderer::render`] fills a reusable
+//! [`ViewBuffers`] with, per pixel, a label ([`LABEL_BACKGROUND`], [`LABEL_HAND`] — the
+//! renderer's [`LABEL_BODY`] — or [`LABEL_OBJECT`]), the depth of the first hit, its
+//! world point, its hand link or object ([`ViewBuffers::part`]), shape and normal. See
+//! `robot_model::render` for the conventions, the culling and the determinism
+//! (bit-identical for any thread count).
 //!
 //! # Contours
 //!
-//! [`ViewBuffers::hand_contour`] takes the hand silhouette (pixels whose first hit is
-//! the hand; an object in front removes them), keeps its largest 8-connected component
-//! (the first one in raster order on ties) and follows its outer border with the
-//! border-following step of Suzuki & Abe (1985, "Topological structural analysis of
-//! digitized binary images by border following", CVGIP 30, 32-46) for an outer border,
-//! started at the component's first pixel in raster order. Holes are ignored. The
-//! result, [`Contour2d`], lists the border pixels' centres in order,
-//! **counter-clockwise as the image is displayed** (x right, y down): walking along
-//! the contour, the hand lies to the left on screen, and the shoelace sum
+//! [`ContourTracer::hand_contour`] takes the hand silhouette of a rendered view (pixels
+//! whose first hit is the hand; an object in front removes them), keeps its largest
+//! 8-connected component (the first one in raster order on ties) and follows its outer
+//! border with the border-following step of Suzuki & Abe (1985, "Topological
+//! structural analysis of digitized binary images by border following", CVGIP 30,
+//! 32-46) for an outer border, started at the component's first pixel in raster order.
+//! Holes are ignored. The result, [`Contour2d`], lists the border pixels' centres in
+//! order, **counter-clockwise as the image is displayed** (x right, y down): walking
+//! along the contour, the hand lies to the left on screen, and the shoelace sum
 //! `½ Σ (xᵢ yᵢ₊₁ − xᵢ₊₁ yᵢ)` over the raw pixel coordinates is **negative**.
 //! Consecutive points (and the last and the first) are 8-neighbours; a pixel is listed
 //! again where the border passes it twice (one-pixel-wide parts). Pixels outside the
 //! image count as background, so a hand cut by the image border is traced along it.
+//!
+//! The tracer owns its scratch (component labels, flood-fill stack), sized on first
+//! use and reused after that, so one tracer serves any number of views and frames
+//! without allocating beyond the contour itself. Component ids are reset only inside
+//! the view's rendered rectangle; every pixel is also checked against the view's
+//! current label, so ids left elsewhere by an earlier trace are never followed.
 
 use crate::error::{Error, Result};
-use nalgebra::{Isometry3, Matrix3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
-use oac_core::{Camera, Intrinsics, StereoRig};
-use rayon::prelude::*;
-use robot_model::{BodyShapes, Model, Primitive, ShapePoses, State};
-use std::f64::consts::FRAC_PI_2;
-use std::path::Path;
+use nalgebra::{Point2, Point3};
+pub use robot_model::render::{
+    ObjectShape, PixelRect, Renderer, Scene, SceneObject, ViewBuffers, LABEL_BACKGROUND,
+    LABEL_BODY, LABEL_OBJECT, NEAR_M, NO_PART, NO_SHAPE,
+};
 
-/// Label of a pixel that sees nothing.
-pub const LABEL_BACKGROUND: u8 = 0;
-/// Label of a pixel whose first hit is the hand.
-pub const LABEL_HAND: u8 = 1;
-/// Label of a pixel whose first hit is a [`SceneObject`].
-pub const LABEL_OBJECT: u8 = 2;
-/// [`ViewBuffers::part`] of a background pixel.
-pub const NO_PART: u32 = u32::MAX;
-/// Near plane (m, camera-frame depth): surfaces nearer than this are not drawn.
-pub const NEAR_M: f64 = 1e-4;
+/// Label of a pixel whose first hit is the hand: the renderer's [`LABEL_BODY`].
+pub const LABEL_HAND: u8 = LABEL_BODY;
 
-/// Largest accepted `|‖q‖ - 1|` for the rotation quaternion of an object pose (as
-/// `oac_core::Camera`).
-const UNIT_QUATERNION_TOLERANCE: f64 = 1e-9;
-/// Shapes covering one row that the row keeps in a fixed-size list; a row crossed by
-/// more falls back to testing every shape (same result, no allocation).
-const ROW_CANDIDATES: usize = 64;
-/// Points sampled per edge of a normalised rectangle to bound its distorted image.
-const DISTORTED_EDGE_SAMPLES: usize = 16;
-
-/// The shape of a rigid [`SceneObject`], in the object's frame, centred at its origin.
-/// Lengths in metres; cylinders and capsules run along the object's **z** axis (as in
-/// URDF).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ObjectShape {
-    /// A box with full side lengths along x, y, z.
-    Box {
-        /// Side lengths (m).
-        size: Vector3<f64>,
-    },
-    /// A solid cylinder along z.
-    Cylinder {
-        /// Radius (m).
-        radius: f64,
-        /// Length (m).
-        length: f64,
-    },
-    /// A capsule along z: `length` between the centres of its hemispherical caps.
-    Capsule {
-        /// Radius (m).
-        radius: f64,
-        /// Distance between the cap centres (m, may be 0).
-        length: f64,
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius (m).
-        radius: f64,
-    },
-}
-
-impl ObjectShape {
-    /// The primitive in parry's local convention (cylinders and capsules along y) and
-    /// `object_from_local`, after checking every size.
-    fn primitive(&self) -> Result<(Primitive, UnitQuaternion<f64>)> {
-        let positive = |name: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(value)
-            } else {
-                Err(Error::InvalidParameter {
-                    name,
-                    value,
-                    reason: "object sizes must be finite and positive (m)",
-                })
-            }
-        };
-        // +90° about x maps the local y axis onto the object's z axis.
-        let y_to_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
-        Ok(match *self {
-            ObjectShape::Box { size } => {
-                for &s in size.iter() {
-                    positive("box size", s)?;
-                }
-                (
-                    Primitive::Cuboid {
-                        half_extents: size * 0.5,
-                    },
-                    UnitQuaternion::identity(),
-                )
-            }
-            ObjectShape::Cylinder { radius, length } => (
-                Primitive::Cylinder {
-                    half_height: 0.5 * positive("cylinder length", length)?,
-                    radius: positive("cylinder radius", radius)?,
-                },
-                y_to_z,
-            ),
-            ObjectShape::Capsule { radius, length } => {
-                if !(length.is_finite() && length >= 0.0) {
-                    return Err(Error::InvalidParameter {
-                        name: "capsule length",
-                        value: length,
-                        reason: "must be finite and non-negative (m)",
-                    });
-                }
-                (
-                    Primitive::Capsule {
-                        half_height: 0.5 * length,
-                        radius: positive("capsule radius", radius)?,
-                    },
-                    y_to_z,
-                )
-            }
-            ObjectShape::Sphere { radius } => (
-                Primitive::Ball {
-                    radius: positive("sphere radius", radius)?,
-                },
-                UnitQuaternion::identity(),
-            ),
-        })
-    }
-}
-
-/// Checks that a pose is finite and its rotation quaternion has unit norm.
-fn check_pose(what: &'static str, pose: &Isometry3<f64>) -> Result<()> {
-    let q = pose.rotation.quaternion().coords;
-    let t = pose.translation.vector;
-    for (index, &value) in q.iter().chain(t.iter()).enumerate() {
-        if !value.is_finite() {
-            return Err(Error::NonFinite { what, index, value });
-        }
-    }
-    let norm = q.norm();
-    if !((norm - 1.0).abs() <= UNIT_QUATERNION_TOLERANCE) {
-        return Err(Error::InvalidParameter {
-            name: "object pose rotation quaternion norm",
-            value: norm,
-            reason: "a rotation quaternion must have unit norm (within 1e-9)",
-        });
-    }
-    Ok(())
-}
-
-/// A rigid object of the scene: a shape and its world pose (validated).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneObject {
-    shape: ObjectShape,
-    primitive: Primitive,
-    object_from_local: Isometry3<f64>,
-    world_from_object: Isometry3<f64>,
-}
-
-impl SceneObject {
-    /// An object of shape `shape` at `world_from_object`.
-    ///
-    /// Errors: a size that is not finite and positive ([`Error::InvalidParameter`]);
-    /// a non-finite pose ([`Error::NonFinite`], index into the quaternion
-    /// `(i, j, k, w)` then the translation); a rotation quaternion whose norm is not 1
-    /// within 1e-9 ([`Error::InvalidParameter`]).
-    pub fn new(shape: ObjectShape, world_from_object: Isometry3<f64>) -> Result<SceneObject> {
-        let (primitive, rotation) = shape.primitive()?;
-        check_pose(
-            "object pose (quaternion i, j, k, w, then translation)",
-            &world_from_object,
-        )?;
-        Ok(SceneObject {
-            shape,
-            primitive,
-            object_from_local: Isometry3::from_parts(Translation3::identity(), rotation),
-            world_from_object,
-        })
-    }
-
-    /// The shape.
-    pub fn shape(&self) -> &ObjectShape {
-        &self.shape
-    }
-
-    /// The pose: object frame to world.
-    pub fn world_from_object(&self) -> &Isometry3<f64> {
-        &self.world_from_object
-    }
-
-    /// Moves the object; fails as [`SceneObject::new`] does for a bad pose (and then
-    /// keeps the old one).
-    pub fn set_world_from_object(&mut self, world_from_object: Isometry3<f64>) -> Result<()> {
-        check_pose(
-            "object pose (quaternion i, j, k, w, then translation)",
-            &world_from_object,
-        )?;
-        self.world_from_object = world_from_object;
-        Ok(())
-    }
-}
-
-/// The hand model with its collision shapes, and the rigid objects around it.
-#[derive(Debug, Clone)]
-pub struct Scene {
-    model: Model,
-    shapes: BodyShapes,
-    objects: Vec<SceneObject>,
-}
-
-impl Scene {
-    /// A scene with the hand `model` (its collision shapes are what is rendered; mesh
-    /// shapes are skipped) and no objects. Errors as [`BodyShapes::new`] does
-    /// ([`Error::Robot`]).
-    pub fn new(model: Model) -> Result<Scene> {
-        let shapes = BodyShapes::new(&model)?;
-        Ok(Scene {
-            model,
-            shapes,
-            objects: Vec::new(),
-        })
-    }
-
-    /// [`Scene::new`] for the URDF file at `path` (e.g. `datasets/models/human_hand.urdf`).
-    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Scene> {
-        Scene::new(Model::from_urdf_file(path)?)
-    }
-
-    /// The hand model.
-    pub fn model(&self) -> &Model {
-        &self.model
-    }
-
-    /// The hand's collision shapes.
-    pub fn shapes(&self) -> &BodyShapes {
-        &self.shapes
-    }
-
-    /// The objects, in the order added (their index is [`ViewBuffers::part`] for
-    /// object pixels).
-    pub fn objects(&self) -> &[SceneObject] {
-        &self.objects
-    }
-
-    /// The objects, to move them ([`SceneObject::set_world_from_object`] validates).
-    pub fn objects_mut(&mut self) -> &mut [SceneObject] {
-        &mut self.objects
-    }
-
-    /// Adds an object; returns its index.
-    pub fn add_object(&mut self, object: SceneObject) -> usize {
-        self.objects.push(object);
-        self.objects.len() - 1
-    }
-
-    /// Removes every object.
-    pub fn clear_objects(&mut self) {
-        self.objects.clear();
-    }
-
-    /// A kinematic state buffer for the hand (neutral configuration).
-    pub fn new_state(&self) -> State {
-        self.model.new_state()
-    }
-}
-
-/// An inclusive pixel rectangle `[x0, x1] × [y0, y1]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PixelRect {
-    /// First column.
-    pub x0: usize,
-    /// Last column (inclusive).
-    pub x1: usize,
-    /// First row.
-    pub y0: usize,
-    /// Last row (inclusive).
-    pub y1: usize,
-}
-
-impl PixelRect {
-    fn union(self, other: PixelRect) -> PixelRect {
-        PixelRect {
-            x0: self.x0.min(other.x0),
-            x1: self.x1.max(other.x1),
-            y0: self.y0.min(other.y0),
-            y1: self.y1.max(other.y1),
-        }
-    }
-}
-
-/// Per-pixel render output of one view, reused across frames (see the module
-/// documentation). Pixel `(x, y)` is entry `y · width + x` of every slice.
+/// The hand-contour tracer and its reusable scratch (see the module documentation).
 #[derive(Debug, Clone, Default)]
-pub struct ViewBuffers {
-    width: usize,
-    height: usize,
-    label: Vec<u8>,
-    depth_m: Vec<f64>,
-    point: Vec<Point3<f64>>,
-    part: Vec<u32>,
-    /// The rectangle the last render cast (everything outside is background).
-    dirty: Option<PixelRect>,
-    /// Connected-component labels (contour scratch; 0 = unvisited).
+pub struct ContourTracer {
+    /// Connected-component labels (0 = unvisited).
     component: Vec<u32>,
-    /// Flood-fill stack (contour scratch).
+    /// Flood-fill stack.
     stack: Vec<usize>,
 }
 
-impl ViewBuffers {
-    /// Empty buffers; the first render sizes them to its camera.
-    pub fn new() -> ViewBuffers {
-        ViewBuffers::default()
-    }
-
-    /// Image width (pixels).
-    pub fn width(&self) -> usize {
-        self.width
-    }
-
-    /// Image height (pixels).
-    pub fn height(&self) -> usize {
-        self.height
-    }
-
-    /// Per-pixel label: [`LABEL_BACKGROUND`], [`LABEL_HAND`] or [`LABEL_OBJECT`].
-    pub fn label(&self) -> &[u8] {
-        &self.label
-    }
-
-    /// Per-pixel camera-frame depth (z, m) of the first hit; `+∞` for background.
-    pub fn depth_m(&self) -> &[f64] {
-        &self.depth_m
-    }
-
-    /// Per-pixel world point of the first hit; NaN for background.
-    pub fn point(&self) -> &[Point3<f64>] {
-        &self.point
-    }
-
-    /// Per-pixel part: the hand link index (into `Model::links`) for hand pixels, the
-    /// object index (into [`Scene::objects`]) for object pixels, [`NO_PART`] for
-    /// background.
-    pub fn part(&self) -> &[u32] {
-        &self.part
-    }
-
-    /// The rectangle the last render cast rays in (`None` when no shape was in
-    /// view); every pixel outside it is background.
-    pub fn rendered_rect(&self) -> Option<PixelRect> {
-        self.dirty
-    }
-
-    /// Flat index of pixel `(x, y)`, `None` outside the image.
-    pub fn index(&self, x: usize, y: usize) -> Option<usize> {
-        (x < self.width && y < self.height).then(|| y * self.width + x)
-    }
-
-    /// Number of pixels with label `label`.
-    pub fn count(&self, label: u8) -> usize {
-        match self.dirty {
-            None => 0,
-            Some(r) => (r.y0..=r.y1)
-                .map(|y| {
-                    let row = y * self.width;
-                    self.label
-                        .get(row + r.x0..=row + r.x1)
-                        .map_or(0, |s| s.iter().filter(|&&l| l == label).count())
-                })
-                .sum(),
-        }
-    }
-
-    /// Sizes the buffers for a `width × height` image (background everywhere when
-    /// the size changes; allocates only then).
-    fn resize(&mut self, width: usize, height: usize) -> Result<()> {
-        if width == self.width && height == self.height {
-            return Ok(());
-        }
-        let n = width.checked_mul(height).ok_or(Error::InvalidParameter {
-            name: "image size (pixels)",
-            value: width as f64 * height as f64,
-            reason: "width × height overflows",
-        })?;
-        self.width = width;
-        self.height = height;
-        self.label = vec![LABEL_BACKGROUND; n];
-        self.depth_m = vec![f64::INFINITY; n];
-        self.point = vec![Point3::new(f64::NAN, f64::NAN, f64::NAN); n];
-        self.part = vec![NO_PART; n];
-        self.component = Vec::new();
-        self.dirty = None;
-        Ok(())
-    }
-
-    /// Resets the rectangle of the previous render to background.
-    fn clear_dirty(&mut self) {
-        let Some(r) = self.dirty.take() else {
-            return;
-        };
-        let nan = Point3::new(f64::NAN, f64::NAN, f64::NAN);
-        for y in r.y0..=r.y1 {
-            let span = y * self.width + r.x0..=y * self.width + r.x1;
-            if let Some(s) = self.label.get_mut(span.clone()) {
-                s.fill(LABEL_BACKGROUND);
-            }
-            if let Some(s) = self.depth_m.get_mut(span.clone()) {
-                s.fill(f64::INFINITY);
-            }
-            if let Some(s) = self.point.get_mut(span.clone()) {
-                s.fill(nan);
-            }
-            if let Some(s) = self.part.get_mut(span) {
-                s.fill(NO_PART);
-            }
-        }
+impl ContourTracer {
+    /// A tracer with empty scratch; the first trace sizes it to its view.
+    pub fn new() -> ContourTracer {
+        ContourTracer::default()
     }
 
     /// The outer contour of the largest 8-connected component of the hand silhouette
-    /// (see the module documentation for the algorithm and the orientation), each
-    /// point with its ground-truth world point and hand link.
+    /// in `view` (see the module documentation for the algorithm and the
+    /// orientation), each point with its ground-truth world point and hand link.
     ///
     /// Errors with [`Error::Empty`] when no pixel sees the hand.
-    pub fn hand_contour(&mut self) -> Result<Contour2d> {
+    pub fn hand_contour(&mut self, view: &ViewBuffers) -> Result<Contour2d> {
         let empty = || Error::Empty {
             what: "hand silhouette",
         };
-        let rect = self.dirty.ok_or_else(empty)?;
-        let (w, h) = (self.width, self.height);
-        if self.component.len() != self.label.len() {
-            self.component = vec![0; self.label.len()];
+        let rect = view.rendered_rect().ok_or_else(empty)?;
+        let (w, h) = (view.width(), view.height());
+        let label = view.label();
+        if self.component.len() != label.len() {
+            self.component = vec![0; label.len()];
         } else {
             for y in rect.y0..=rect.y1 {
                 if let Some(s) = self.component.get_mut(y * w + rect.x0..=y * w + rect.x1) {
@@ -498,7 +89,7 @@ impl ViewBuffers {
         for y in rect.y0..=rect.y1 {
             for x in rect.x0..=rect.x1 {
                 let i = y * w + x;
-                if self.label.get(i) != Some(&LABEL_HAND) || self.component.get(i) != Some(&0) {
+                if label.get(i) != Some(&LABEL_HAND) || self.component.get(i) != Some(&0) {
                     continue;
                 }
                 next = next.checked_add(1).ok_or(Error::Degenerate {
@@ -506,7 +97,7 @@ impl ViewBuffers {
                     reason: "more connected components than u32 can count",
                     value: f64::from(u32::MAX),
                 })?;
-                let size = self.flood(i, next);
+                let size = self.flood(label, w, h, i, next);
                 if best.is_none_or(|(_, s, _)| size > s) {
                     best = Some((next, size, i));
                 }
@@ -520,7 +111,7 @@ impl ViewBuffers {
                 && (y as usize) < h
                 // Component ids are reset only inside the current rectangle; the pixel
                 // label (reset wherever the previous frame drew) rules out stale ids.
-                && self.label.get(y as usize * w + x as usize) == Some(&LABEL_HAND)
+                && label.get(y as usize * w + x as usize) == Some(&LABEL_HAND)
                 && self.component.get(y as usize * w + x as usize) == Some(&id)
         };
         let start = ((seed % w) as i64, (seed / w) as i64);
@@ -532,7 +123,7 @@ impl ViewBuffers {
         };
         for (x, y) in pixels {
             let i = y as usize * w + x as usize;
-            let (Some(p), Some(&part)) = (self.point.get(i), self.part.get(i)) else {
+            let (Some(p), Some(&part)) = (view.point().get(i), view.part().get(i)) else {
                 return Err(Error::DimensionMismatch {
                     what: "render buffers",
                     expected: w * h,
@@ -546,9 +137,9 @@ impl ViewBuffers {
         Ok(contour)
     }
 
-    /// Flood-fills the hand pixels 8-connected to `seed` with `id`; returns the count.
-    fn flood(&mut self, seed: usize, id: u32) -> usize {
-        let (w, h) = (self.width, self.height);
+    /// Flood-fills the hand pixels (of the `w × h` image `label`) 8-connected to
+    /// `seed` with `id`; returns the count.
+    fn flood(&mut self, label: &[u8], w: usize, h: usize, seed: usize, id: u32) -> usize {
         self.stack.clear();
         self.stack.push(seed);
         if let Some(c) = self.component.get_mut(seed) {
@@ -564,7 +155,7 @@ impl ViewBuffers {
                     continue;
                 }
                 let j = ny as usize * w + nx as usize;
-                if self.label.get(j) == Some(&LABEL_HAND) {
+                if label.get(j) == Some(&LABEL_HAND) {
                     if let Some(c) = self.component.get_mut(j) {
                         if *c == 0 {
                             *c = id;
@@ -663,558 +254,4 @@ pub struct Contour2d {
     /// The hand link (index into `Model::links`) of each border pixel's hit, to tell
     /// e.g. fingertip regions (links `<finger>_distal`).
     pub link: Vec<usize>,
-}
-
-/// A primitive's ray test in its local frame.
-#[derive(Debug, Clone, Copy)]
-enum Local {
-    Ball { r2: f64 },
-    Cuboid { h: Vector3<f64> },
-    Cylinder { half_height: f64, r2: f64 },
-    Capsule { half_height: f64, r2: f64 },
-}
-
-impl Local {
-    fn new(p: &Primitive) -> Local {
-        match *p {
-            Primitive::Ball { radius } => Local::Ball {
-                r2: radius * radius,
-            },
-            Primitive::Cuboid { half_extents } => Local::Cuboid { h: half_extents },
-            Primitive::Cylinder {
-                half_height,
-                radius,
-            } => Local::Cylinder {
-                half_height,
-                r2: radius * radius,
-            },
-            Primitive::Capsule {
-                half_height,
-                radius,
-            } => Local::Capsule {
-                half_height,
-                r2: radius * radius,
-            },
-        }
-    }
-
-    /// The ray parameter where `o + t d` enters the shape, if beyond [`NEAR_M`].
-    #[inline]
-    fn enter(&self, o: &Vector3<f64>, d: &Vector3<f64>) -> Option<f64> {
-        match *self {
-            Local::Ball { r2 } => sphere_entry(o, d, r2),
-            Local::Cuboid { h } => {
-                let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
-                for i in 0..3 {
-                    if !slab(o[i], d[i], h[i], &mut t0, &mut t1) {
-                        return None;
-                    }
-                }
-                (t0 <= t1 && t0 > NEAR_M).then_some(t0)
-            }
-            Local::Cylinder { half_height, r2 } => {
-                let a = d.x * d.x + d.z * d.z;
-                let b = o.x * d.x + o.z * d.z;
-                let c = o.x * o.x + o.z * o.z - r2;
-                let (mut t0, mut t1) = if a > 0.0 {
-                    let disc = b * b - a * c;
-                    if !(disc >= 0.0) {
-                        return None;
-                    }
-                    let s = disc.sqrt();
-                    ((-b - s) / a, (-b + s) / a)
-                } else if c <= 0.0 {
-                    (f64::NEG_INFINITY, f64::INFINITY)
-                } else {
-                    return None;
-                };
-                if !slab(o.y, d.y, half_height, &mut t0, &mut t1) {
-                    return None;
-                }
-                (t0 <= t1 && t0 > NEAR_M).then_some(t0)
-            }
-            Local::Capsule { half_height, r2 } => {
-                // Union of the side of the finite cylinder and the two cap spheres:
-                // from outside, the union is entered at the first component entry.
-                let mut best = f64::INFINITY;
-                let a = d.x * d.x + d.z * d.z;
-                if a > 0.0 {
-                    let b = o.x * d.x + o.z * d.z;
-                    let c = o.x * o.x + o.z * o.z - r2;
-                    let disc = b * b - a * c;
-                    if disc >= 0.0 {
-                        let t = (-b - disc.sqrt()) / a;
-                        if t > NEAR_M && (o.y + t * d.y).abs() <= half_height {
-                            best = t;
-                        }
-                    }
-                }
-                for cy in [half_height, -half_height] {
-                    let oc = Vector3::new(o.x, o.y - cy, o.z);
-                    if let Some(t) = sphere_entry(&oc, d, r2) {
-                        best = best.min(t);
-                    }
-                }
-                best.is_finite().then_some(best)
-            }
-        }
-    }
-}
-
-/// Entry of `o + t d` into the origin-centred sphere of squared radius `r2`.
-#[inline]
-fn sphere_entry(o: &Vector3<f64>, d: &Vector3<f64>, r2: f64) -> Option<f64> {
-    let a = d.norm_squared();
-    let b = o.dot(d);
-    let c = o.norm_squared() - r2;
-    let disc = b * b - a * c;
-    if !(disc >= 0.0) || !(a > 0.0) {
-        return None;
-    }
-    let t = (-b - disc.sqrt()) / a;
-    (t > NEAR_M).then_some(t)
-}
-
-/// Clips `[t0, t1]` to the slab `|o + t d| ≤ h`; `false` when the ray misses it.
-#[inline]
-fn slab(o: f64, d: f64, h: f64, t0: &mut f64, t1: &mut f64) -> bool {
-    if d == 0.0 {
-        return o.abs() <= h;
-    }
-    let inv = 1.0 / d;
-    let (a, b) = ((-h - o) * inv, (h - o) * inv);
-    let (a, b) = if a <= b { (a, b) } else { (b, a) };
-    *t0 = t0.max(a);
-    *t1 = t1.min(b);
-    true
-}
-
-/// One shape prepared for one view.
-#[derive(Debug, Clone, Copy)]
-struct Prepared {
-    local: Local,
-    /// Rotation `local_from_camera`.
-    rotation: Matrix3<f64>,
-    /// Camera centre in the local frame.
-    origin: Vector3<f64>,
-    /// Bounding sphere centre in the camera frame.
-    centre: Vector3<f64>,
-    /// Squared bounding radius.
-    radius2: f64,
-    /// Smallest camera-frame depth of the bounding sphere.
-    z_min: f64,
-    rect: PixelRect,
-    label: u8,
-    part: u32,
-    /// Position in the scene's shape list (hand shapes, then objects): the tie-break.
-    order: usize,
-}
-
-impl Prepared {
-    /// Nearest entry depth along the camera-frame ray direction `d` (z = 1).
-    #[inline]
-    fn enter(&self, d: &Vector3<f64>) -> Option<f64> {
-        self.local.enter(&self.origin, &(self.rotation * d))
-    }
-}
-
-/// The pixel geometry of one camera, copied out for the hot loop.
-#[derive(Debug, Clone, Copy)]
-struct View {
-    intrinsics: Intrinsics,
-    ideal: bool,
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
-    width: usize,
-    height: usize,
-    world_from_camera: Isometry3<f64>,
-}
-
-impl View {
-    fn new(camera: &Camera) -> View {
-        let k = camera.intrinsics();
-        let (fx, fy) = k.focal();
-        let (cx, cy) = k.principal_point();
-        View {
-            intrinsics: *k,
-            ideal: k.is_distortion_free(),
-            fx,
-            fy,
-            cx,
-            cy,
-            width: camera.width() as usize,
-            height: camera.height() as usize,
-            world_from_camera: *camera.world_from_camera(),
-        }
-    }
-
-    /// Camera-frame ray direction `(x, y, 1)` through pixel `(u, v)`; `None` where the
-    /// lens model images no ray (beyond its monotone region).
-    #[inline]
-    fn direction(&self, u: f64, v: f64) -> Option<Vector3<f64>> {
-        if self.ideal {
-            Some(Vector3::new(
-                (u - self.cx) / self.fx,
-                (v - self.cy) / self.fy,
-                1.0,
-            ))
-        } else {
-            self.intrinsics
-                .normalized_from_observed(Point2::new(u, v))
-                .ok()
-                .map(|n| Vector3::new(n.x, n.y, 1.0))
-        }
-    }
-
-    fn full(&self) -> PixelRect {
-        PixelRect {
-            x0: 0,
-            x1: self.width - 1,
-            y0: 0,
-            y1: self.height - 1,
-        }
-    }
-
-    /// Pixel rectangle of the normalised rectangle `[x0, x1] × [y0, y1]` (clamped to
-    /// the image), `None` when it misses the image.
-    fn pixel_rect(&self, x: (f64, f64), y: (f64, f64)) -> Option<PixelRect> {
-        let (mut u0, mut u1, mut v0, mut v1);
-        if self.ideal {
-            u0 = self.fx * x.0 + self.cx;
-            u1 = self.fx * x.1 + self.cx;
-            v0 = self.fy * y.0 + self.cy;
-            v1 = self.fy * y.1 + self.cy;
-        } else {
-            // The radial map is a monotone homeomorphism inside r_max, so the image of
-            // the rectangle is bounded by the image of its border: sample it, pad.
-            (u0, u1, v0, v1) = (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            );
-            let n = DISTORTED_EDGE_SAMPLES;
-            for i in 0..=n {
-                let s = i as f64 / n as f64;
-                let xs = x.0 + s * (x.1 - x.0);
-                let ys = y.0 + s * (y.1 - y.0);
-                for p in [(xs, y.0), (xs, y.1), (x.0, ys), (x.1, ys)] {
-                    let Ok(px) = self
-                        .intrinsics
-                        .observed_pixel(nalgebra::Vector2::new(p.0, p.1))
-                    else {
-                        return Some(self.full());
-                    };
-                    u0 = u0.min(px.x);
-                    u1 = u1.max(px.x);
-                    v0 = v0.min(px.y);
-                    v1 = v1.max(px.y);
-                }
-            }
-            (u0, u1, v0, v1) = (u0 - 1.0, u1 + 1.0, v0 - 1.0, v1 + 1.0);
-        }
-        // Pixel centres at integers: columns ceil(u0) ..= floor(u1), with a hair of
-        // slack for rounding.
-        let eps = 1e-9;
-        let (w, h) = (self.width as f64, self.height as f64);
-        let lo = |a: f64| (a - eps).ceil().max(0.0);
-        let c0 = lo(u0);
-        let r0 = lo(v0);
-        let c1 = (u1 + eps).floor().min(w - 1.0);
-        let r1 = (v1 + eps).floor().min(h - 1.0);
-        if !(c0 <= c1 && r0 <= r1) {
-            return None;
-        }
-        Some(PixelRect {
-            x0: c0 as usize,
-            x1: c1 as usize,
-            y0: r0 as usize,
-            y1: r1 as usize,
-        })
-    }
-
-    /// Exact normalised range of `a / z` over the disc of centre `(a, z)` and radius
-    /// `r` with `z > r` (the tangents from the camera centre).
-    fn tangent_range(a: f64, z: f64, r: f64) -> (f64, f64) {
-        let theta = a.atan2(z);
-        let alpha = (r / a.hypot(z)).min(1.0).asin();
-        ((theta - alpha).tan(), (theta + alpha).tan())
-    }
-
-    /// The pixels that can see the camera-frame sphere (`centre`, `radius`):
-    /// `None` when it lies behind the near plane or off the image.
-    fn sphere_rect(&self, c: &Vector3<f64>, radius: f64) -> Option<PixelRect> {
-        if c.z + radius <= NEAR_M {
-            return None;
-        }
-        if c.z - radius <= NEAR_M {
-            // Straddles the camera plane: its projection is unbounded.
-            return Some(self.full());
-        }
-        let x = Self::tangent_range(c.x, c.z, radius);
-        let y = Self::tangent_range(c.y, c.z, radius);
-        self.pixel_rect(x, y)
-    }
-}
-
-/// Ray-casting renderer with its per-view scratch (shape poses and prepared
-/// shapes); reuse one across frames to avoid allocation. See the module
-/// documentation.
-#[derive(Debug, Clone)]
-pub struct Renderer {
-    poses: ShapePoses,
-    prepared: Vec<Prepared>,
-}
-
-impl Renderer {
-    /// A renderer for `scene` (any scene with the same hand model can use it).
-    pub fn new(scene: &Scene) -> Renderer {
-        Renderer {
-            poses: scene.shapes.new_poses(),
-            prepared: Vec::with_capacity(scene.shapes.shape_count() + scene.objects.len()),
-        }
-    }
-
-    /// Renders `scene` with the hand in kinematic state `state` (from
-    /// `scene.model().forward(..)` or `forward_from(..)`) into `out` for `camera`.
-    ///
-    /// Errors: `state` made for another model ([`Error::Robot`]); a non-finite hand
-    /// shape pose, e.g. from a non-finite `world_from_root` ([`Error::NonFinite`]).
-    pub fn render(
-        &mut self,
-        scene: &Scene,
-        state: &State,
-        camera: &Camera,
-        out: &mut ViewBuffers,
-    ) -> Result<()> {
-        if self.poses.world_from_local().len() != scene.shapes.shape_count() {
-            self.poses = scene.shapes.new_poses();
-        }
-        scene.shapes.place(state, &mut self.poses)?;
-        for (shape, pose) in self.poses.world_from_local().iter().enumerate() {
-            let q = pose.rotation.quaternion().coords;
-            let t = pose.translation.vector;
-            if let Some(&value) = q.iter().chain(t.iter()).find(|v| !v.is_finite()) {
-                return Err(Error::NonFinite {
-                    what: "hand shape pose (kinematic state)",
-                    index: shape,
-                    value,
-                });
-            }
-        }
-        let view = View::new(camera);
-        out.resize(view.width, view.height)?;
-        self.prepare(scene, &view)?;
-        out.clear_dirty();
-        let Some(rect) = self
-            .prepared
-            .iter()
-            .map(|p| p.rect)
-            .reduce(PixelRect::union)
-        else {
-            return Ok(());
-        };
-        let w = view.width;
-        let span = rect.y0 * w..(rect.y1 + 1) * w;
-        let len = out.label.len();
-        let bad_span = || Error::DimensionMismatch {
-            what: "render buffers",
-            expected: (rect.y1 + 1) * w,
-            got: len,
-        };
-        let label = out.label.get_mut(span.clone()).ok_or_else(bad_span)?;
-        let depth = out.depth_m.get_mut(span.clone()).ok_or_else(bad_span)?;
-        let point = out.point.get_mut(span.clone()).ok_or_else(bad_span)?;
-        let part = out.part.get_mut(span).ok_or_else(bad_span)?;
-        let prepared = &self.prepared;
-        label
-            .par_chunks_mut(w)
-            .zip(depth.par_chunks_mut(w))
-            .zip(point.par_chunks_mut(w))
-            .zip(part.par_chunks_mut(w))
-            .enumerate()
-            .for_each(|(i, (((label, depth), point), part))| {
-                render_row(
-                    prepared,
-                    &view,
-                    rect.y0 + i,
-                    RowOut {
-                        label,
-                        depth,
-                        point,
-                        part,
-                    },
-                );
-            });
-        out.dirty = Some(rect);
-        Ok(())
-    }
-
-    /// [`Renderer::render`] into both cameras of `rig`.
-    pub fn render_stereo(
-        &mut self,
-        scene: &Scene,
-        state: &State,
-        rig: &StereoRig,
-        left: &mut ViewBuffers,
-        right: &mut ViewBuffers,
-    ) -> Result<()> {
-        self.render(scene, state, rig.left(), left)?;
-        self.render(scene, state, rig.right(), right)
-    }
-
-    /// Fills `self.prepared` with the visible shapes of the scene for `view`, in
-    /// order of nearest possible depth (ties by shape order).
-    fn prepare(&mut self, scene: &Scene, view: &View) -> Result<()> {
-        self.prepared.clear();
-        let camera_from_world = view.world_from_camera.inverse();
-        let hand = scene
-            .shapes
-            .shapes()
-            .iter()
-            .zip(self.poses.world_from_local())
-            .map(|(s, pose)| {
-                let part = u32::try_from(s.link()).map_err(|_| Error::InvalidParameter {
-                    name: "hand link index",
-                    value: s.link() as f64,
-                    reason: "must fit in u32",
-                })?;
-                Ok::<_, Error>((*s.primitive(), *pose, LABEL_HAND, part))
-            });
-        let objects = scene.objects.iter().enumerate().map(|(i, o)| {
-            let part = u32::try_from(i).map_err(|_| Error::InvalidParameter {
-                name: "object index",
-                value: i as f64,
-                reason: "must fit in u32",
-            })?;
-            Ok((
-                o.primitive,
-                o.world_from_object * o.object_from_local,
-                LABEL_OBJECT,
-                part,
-            ))
-        });
-        for (order, item) in hand.chain(objects).enumerate() {
-            let (primitive, world_from_local, label, part): (Primitive, Isometry3<f64>, u8, u32) =
-                item?;
-            let camera_from_local = camera_from_world * world_from_local;
-            let centre = camera_from_local.translation.vector;
-            // A hair larger than the shape, so that rounding in the culling tests
-            // never rejects a ray the exact test would accept (a ball is its own
-            // bounding sphere).
-            let radius = primitive.bounding_radius() * (1.0 + 1e-9) + 1e-12;
-            let Some(rect) = view.sphere_rect(&centre, radius) else {
-                continue;
-            };
-            let local_from_camera = camera_from_local.inverse();
-            self.prepared.push(Prepared {
-                local: Local::new(&primitive),
-                rotation: local_from_camera.rotation.to_rotation_matrix().into_inner(),
-                origin: local_from_camera.translation.vector,
-                centre,
-                radius2: radius * radius,
-                z_min: centre.z - radius,
-                rect,
-                label,
-                part,
-                order,
-            });
-        }
-        // A total order (depth bound, then shape order), so the unstable sort, which
-        // does not allocate, is deterministic.
-        self.prepared
-            .sort_unstable_by(|a, b| a.z_min.total_cmp(&b.z_min).then(a.order.cmp(&b.order)));
-        Ok(())
-    }
-}
-
-/// One row of the output buffers.
-struct RowOut<'a> {
-    label: &'a mut [u8],
-    depth: &'a mut [f64],
-    point: &'a mut [Point3<f64>],
-    part: &'a mut [u32],
-}
-
-/// Casts the rays of row `y`.
-fn render_row(prepared: &[Prepared], view: &View, y: usize, out: RowOut<'_>) {
-    // The shapes whose rectangle covers this row, in depth order.
-    let mut list = [0u16; ROW_CANDIDATES];
-    let mut n = 0;
-    let mut overflow = false;
-    let (mut x0, mut x1) = (usize::MAX, 0);
-    for (k, p) in prepared.iter().enumerate() {
-        if p.rect.y0 <= y && y <= p.rect.y1 {
-            x0 = x0.min(p.rect.x0);
-            x1 = x1.max(p.rect.x1);
-            match (list.get_mut(n), u16::try_from(k)) {
-                (Some(slot), Ok(k)) => {
-                    *slot = k;
-                    n += 1;
-                }
-                _ => overflow = true,
-            }
-        }
-    }
-    if x0 > x1 {
-        return;
-    }
-    let candidates = &list[..n];
-    for x in x0..=x1 {
-        let Some(d) = view.direction(x as f64, y as f64) else {
-            continue;
-        };
-        let dd = d.norm_squared();
-        let mut best: Option<(f64, u8, u32)> = None; // (depth, label, part)
-                                                     // `false` stops the search: no later shape can be nearer.
-        let mut visit = |p: &Prepared| -> bool {
-            if best.is_some_and(|(t, ..)| t <= p.z_min) {
-                return false;
-            }
-            if x < p.rect.x0 || x > p.rect.x1 {
-                return true;
-            }
-            // Squared distance from the bounding sphere's centre to the ray.
-            let cd = p.centre.dot(&d);
-            if p.centre.norm_squared() - cd * cd / dd > p.radius2 {
-                return true;
-            }
-            if let Some(t) = p.enter(&d) {
-                if best.is_none_or(|(b, ..)| t < b) {
-                    best = Some((t, p.label, p.part));
-                }
-            }
-            true
-        };
-        if overflow {
-            for p in prepared {
-                if p.rect.y0 <= y && y <= p.rect.y1 && !visit(p) {
-                    break;
-                }
-            }
-        } else {
-            for &k in candidates {
-                if let Some(p) = prepared.get(usize::from(k)) {
-                    if !visit(p) {
-                        break;
-                    }
-                }
-            }
-        }
-        if let Some((t, label, part)) = best {
-            if let (Some(l), Some(z), Some(q), Some(s)) = (
-                out.label.get_mut(x),
-                out.depth.get_mut(x),
-                out.point.get_mut(x),
-                out.part.get_mut(x),
-            ) {
-                *l = label;
-                *z = t;
-                *q = view.world_from_camera * Point3::from(d * t);
-                *s = part;
-            }
-        }
-    }
 }

@@ -43,7 +43,7 @@
 //! # Noise and ground truth
 //!
 //! Each frame is rendered in both views ([`Renderer::render_stereo`]); the outer hand
-//! contour is extracted ([`ViewBuffers::hand_contour`]), and then every contour point
+//! contour is extracted ([`ContourTracer::hand_contour`]), and then every contour point
 //! gets independent Gaussian jitter of σ = [`GeneratorParams::contour_noise_px`] in x
 //! and y. The ground-truth world points and links per point, the fingertip positions
 //! and the joint values are noise-free.
@@ -58,7 +58,7 @@
 
 use crate::error::{Error, Result};
 use crate::render::{
-    Contour2d, ObjectShape, Renderer, Scene, SceneObject, ViewBuffers, LABEL_HAND,
+    Contour2d, ContourTracer, ObjectShape, Renderer, Scene, SceneObject, ViewBuffers, LABEL_HAND,
 };
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
@@ -459,13 +459,14 @@ pub struct Generator {
     poses: ShapePoses,
 }
 
-/// One rayon worker's copy of the scene and its render buffers.
+/// One rayon worker's copy of the scene, its render buffers and contour tracer.
 #[derive(Debug, Clone)]
 struct Worker {
     scene: Scene,
     renderer: Renderer,
     left: ViewBuffers,
     right: ViewBuffers,
+    tracer: ContourTracer,
     state: State,
 }
 
@@ -495,7 +496,7 @@ impl Generator {
         let rig = stereo_head(&params)?;
         let scenes = SequenceKind::ALL
             .iter()
-            .map(|&k| Scene::new(hand_model(params.forearm, k.wrist_rad())?))
+            .map(|&k| Ok(Scene::new(hand_model(params.forearm, k.wrist_rad())?)?))
             .collect::<Result<Vec<_>>>()?;
         let first = scenes.first().ok_or(Error::Empty {
             what: "generator scenes",
@@ -603,6 +604,7 @@ impl Generator {
                 scene: scene.clone(),
                 left: ViewBuffers::new(),
                 right: ViewBuffers::new(),
+                tracer: ContourTracer::new(),
             });
         }
         let workers = self.workers.get_mut(..runs).ok_or(Error::Empty {
@@ -668,7 +670,10 @@ impl Worker {
             &mut self.left,
             &mut self.right,
         )?;
-        let contours = (self.left.hand_contour(), self.right.hand_contour());
+        let contours = (
+            self.tracer.hand_contour(&self.left),
+            self.tracer.hand_contour(&self.right),
+        );
         let (mut left, mut right) = match contours {
             (Ok(l), Ok(r)) => (l, r),
             (Err(Error::Empty { .. }), _) | (_, Err(Error::Empty { .. })) => return Ok(None),

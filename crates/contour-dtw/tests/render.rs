@@ -1,10 +1,11 @@
 #![allow(clippy::unwrap_used)]
-//! The hand model and the renderer: URDF, projected areas and depths of known
-//! shapes, contour topology and orientation, occlusion, determinism, bad input.
+//! The hand model and the hand contours: URDF, contour topology and orientation, the
+//! largest component, occlusion, fingertips on the contour, reused tracer scratch,
+//! empty silhouettes. The renderer itself is tested in robot-model (tests/render.rs).
 
 use contour_dtw::render::{
-    Contour2d, ObjectShape, Renderer, Scene, SceneObject, ViewBuffers, LABEL_BACKGROUND,
-    LABEL_HAND, LABEL_OBJECT, NO_PART,
+    Contour2d, ContourTracer, ObjectShape, Renderer, Scene, SceneObject, ViewBuffers, LABEL_HAND,
+    LABEL_OBJECT,
 };
 use contour_dtw::Error;
 use nalgebra::{
@@ -141,100 +142,6 @@ fn hand_urdf_loads_with_its_degrees_of_freedom_and_fingertips() {
     }
 }
 
-/// Ray-sphere test by brute force through `Camera::ray` (the reference).
-fn ray_hits_sphere(camera: &Camera, px: Point2<f64>, c: &Point3<f64>, r: f64) -> Option<f64> {
-    let (o, d) = camera.ray(px).ok()?;
-    let oc = o - c;
-    let b = oc.dot(&d);
-    let disc = b * b - (oc.norm_squared() - r * r);
-    (disc >= 0.0).then(|| -b - disc.sqrt())
-}
-
-#[test]
-fn a_sphere_renders_a_disc_of_its_projected_area_and_depth() {
-    let (r, dist) = (0.05, 0.5);
-    let model = single_shape_model(&format!(r#"<sphere radius="{r}"/>"#));
-    let scene = Scene::new(model.clone()).unwrap();
-    // Camera frame = world frame; the sphere on the optical axis.
-    let camera = Camera::new(intrinsics(), 640, 480, Isometry3::identity()).unwrap();
-    let state = state_at(&model, &Isometry3::translation(0.0, 0.0, dist), None);
-    let mut renderer = Renderer::new(&scene);
-    let mut view = ViewBuffers::new();
-    renderer.render(&scene, &state, &camera, &mut view).unwrap();
-    // The silhouette is the circle of the tangent cone, sin(α) = r / d: radius
-    // f tan(α) = f r / √(d² - r²) = 50.25 px, area π · 50.25² ≈ 7933 px².
-    let radius_px = 500.0 * r / (dist * dist - r * r).sqrt();
-    let area = std::f64::consts::PI * radius_px * radius_px;
-    let n = view.count(LABEL_HAND) as f64;
-    assert!((n - area).abs() / area < 0.02, "{n} px vs {area}");
-    assert_eq!(view.count(LABEL_OBJECT), 0);
-    // Pixel (320, 240) is the optical axis: depth d - r, world point (0, 0, d - r).
-    let i = view.index(320, 240).unwrap();
-    assert!((view.depth_m()[i] - (dist - r)).abs() < 1e-12);
-    assert!((view.point()[i] - Point3::new(0.0, 0.0, dist - r)).norm() < 1e-12);
-    assert_eq!(view.part()[i], 0); // the only link
-    let corner = view.index(0, 0).unwrap();
-    assert_eq!(view.label()[corner], LABEL_BACKGROUND);
-    assert_eq!(view.part()[corner], NO_PART);
-    assert!(view.depth_m()[corner].is_infinite() && view.point()[corner].x.is_nan());
-
-    // The same sphere as an object: the same pixels, labelled as an object.
-    let mut empty = Scene::new(single_shape_model(r#"<sphere radius="0.01"/>"#)).unwrap();
-    empty.add_object(
-        SceneObject::new(
-            ObjectShape::Sphere { radius: r },
-            Isometry3::translation(0.0, 0.0, dist),
-        )
-        .unwrap(),
-    );
-    let behind = state_at(empty.model(), &Isometry3::translation(0.0, 0.0, -1.0), None);
-    let mut as_object = ViewBuffers::new();
-    Renderer::new(&empty)
-        .render(&empty, &behind, &camera, &mut as_object)
-        .unwrap();
-    assert_eq!(as_object.count(LABEL_OBJECT), view.count(LABEL_HAND));
-    assert_eq!(as_object.count(LABEL_HAND), 0);
-}
-
-#[test]
-fn culling_misses_no_pixel_with_or_without_distortion() {
-    // Every pixel of the image against a brute-force ray test through Camera::ray:
-    // the bounding rectangles must not cut off any part of the silhouette.
-    let (r, c) = (0.04, Point3::new(0.18, -0.11, 0.55));
-    let model = single_shape_model(&format!(r#"<sphere radius="{r}"/>"#));
-    let scene = Scene::new(model.clone()).unwrap();
-    let state = state_at(&model, &Isometry3::translation(c.x, c.y, c.z), None);
-    for k in [
-        intrinsics(),
-        intrinsics().with_distortion(-0.25, 0.08).unwrap(),
-    ] {
-        let camera = Camera::new(k, 640, 480, Isometry3::identity()).unwrap();
-        let mut view = ViewBuffers::new();
-        Renderer::new(&scene)
-            .render(&scene, &state, &camera, &mut view)
-            .unwrap();
-        let mut hits = 0;
-        for y in 0..480 {
-            for x in 0..640 {
-                let i = view.index(x, y).unwrap();
-                let want = ray_hits_sphere(&camera, Point2::new(x as f64, y as f64), &c, r);
-                assert_eq!(
-                    view.label()[i] == LABEL_HAND,
-                    want.is_some(),
-                    "pixel ({x}, {y})"
-                );
-                if want.is_some() {
-                    hits += 1;
-                    // Depth is camera-frame z of the hit: the hit point's z here.
-                    assert!((view.depth_m()[i] - view.point()[i].z).abs() < 1e-12);
-                    assert!(((view.point()[i] - c).norm() - r).abs() < 1e-9);
-                }
-            }
-        }
-        assert!(hits > 3000, "{hits}");
-    }
-}
-
 /// Shoelace sum ½ Σ (xᵢ yᵢ₊₁ − xᵢ₊₁ yᵢ) of a closed polygon in pixel coordinates.
 fn signed_area(points: &[Point2<f64>]) -> f64 {
     let n = points.len();
@@ -282,7 +189,7 @@ fn the_contour_of_a_box_is_closed_counter_clockwise_and_on_its_surface() {
     Renderer::new(&scene)
         .render(&scene, &state, &camera, &mut view)
         .unwrap();
-    let contour = view.hand_contour().unwrap();
+    let contour = ContourTracer::new().hand_contour(&view).unwrap();
     assert_closed_8_connected(&contour);
     // Counter-clockwise as displayed (y down): negative shoelace sum, whose magnitude
     // is the silhouette area up to half a pixel along the border.
@@ -348,7 +255,7 @@ fn a_one_pixel_wide_bar_is_traced_there_and_back() {
     Renderer::new(&scene)
         .render(&scene, &state, &camera, &mut view)
         .unwrap();
-    let c = view.hand_contour().unwrap();
+    let c = ContourTracer::new().hand_contour(&view).unwrap();
     assert_closed_8_connected(&c);
     let n = view.count(LABEL_HAND);
     assert_eq!(n, 25);
@@ -391,7 +298,7 @@ fn the_contour_follows_the_largest_component_and_ignores_holes() {
     // The ball is imaged (at u ≈ 470) but is the smaller component.
     let ball = view.index(470, 240).unwrap();
     assert_eq!(view.label()[ball], LABEL_HAND);
-    let c = view.hand_contour().unwrap();
+    let c = ContourTracer::new().hand_contour(&view).unwrap();
     assert_closed_8_connected(&c);
     assert!(signed_area(&c.points) < -9000.0); // the outer square, ≈ 100² px
     for p in &c.points {
@@ -402,19 +309,12 @@ fn the_contour_follows_the_largest_component_and_ignores_holes() {
 }
 
 #[test]
-fn an_object_between_camera_and_hand_occludes_it() {
+fn the_contour_of_an_occluded_hand_closes_on_hand_pixels_only() {
+    // The renderer's occlusion itself is tested in robot-model (tests/render.rs).
     let model = hand_model();
     let mut scene = Scene::new(model.clone()).unwrap();
     let rig = rig();
     let state = state_at(&model, &hand_pose(0.5), Some(&flexed(&model, 0.3)));
-    let mut renderer = Renderer::new(&scene);
-    let mut free = ViewBuffers::new();
-    renderer
-        .render(&scene, &state, rig.left(), &mut free)
-        .unwrap();
-    let n_free = free.count(LABEL_HAND);
-    // The hand covers roughly 100 x 200 px at 0.5 m with f = 500 px.
-    assert!(n_free > 5000, "{n_free}");
     // A 6 cm cube 20 cm in front of the hand, on the optical axis (over the palm).
     scene.add_object(
         SceneObject::new(
@@ -426,31 +326,58 @@ fn an_object_between_camera_and_hand_occludes_it() {
         .unwrap(),
     );
     let mut occluded = ViewBuffers::new();
-    renderer
+    Renderer::new(&scene)
         .render(&scene, &state, rig.left(), &mut occluded)
         .unwrap();
-    let n_occluded = occluded.count(LABEL_HAND);
-    assert!(n_occluded + 2000 < n_free, "{n_occluded} vs {n_free}");
     assert!(occluded.count(LABEL_OBJECT) > 2000);
-    for i in 0..free.label().len() {
-        let (a, b) = (free.label()[i], occluded.label()[i]);
-        match (a, b) {
-            // Hand pixels may only turn into nearer object pixels.
-            (LABEL_HAND, LABEL_OBJECT) => assert!(occluded.depth_m()[i] < free.depth_m()[i]),
-            (LABEL_HAND, LABEL_HAND) => assert_eq!(occluded.depth_m()[i], free.depth_m()[i]),
-            (LABEL_BACKGROUND, LABEL_HAND) | (LABEL_HAND, LABEL_BACKGROUND) => {
-                panic!("pixel {i}: {a} -> {b}")
-            }
-            _ => {}
-        }
-    }
     // The contour still closes; no contour pixel is an object pixel.
-    let c = occluded.hand_contour().unwrap();
+    let c = ContourTracer::new().hand_contour(&occluded).unwrap();
     assert_closed_8_connected(&c);
     for p in &c.points {
         let i = occluded.index(p.x as usize, p.y as usize).unwrap();
         assert_eq!(occluded.label()[i], LABEL_HAND);
     }
+}
+
+#[test]
+fn an_empty_silhouette_has_no_contour() {
+    let model = hand_model();
+    let scene = Scene::new(model.clone()).unwrap();
+    let rig = rig();
+    let mut tracer = ContourTracer::new();
+    // Nothing rendered yet: Empty.
+    assert!(matches!(
+        tracer.hand_contour(&ViewBuffers::new()),
+        Err(Error::Empty { .. })
+    ));
+    // The hand entirely behind the cameras: nothing to see, the contour is Empty.
+    let mut view = ViewBuffers::new();
+    let behind = state_at(&model, &hand_pose(-0.5), None);
+    Renderer::new(&scene)
+        .render(&scene, &behind, rig.left(), &mut view)
+        .unwrap();
+    assert_eq!(view.count(LABEL_HAND), 0);
+    assert!(matches!(
+        tracer.hand_contour(&view),
+        Err(Error::Empty { .. })
+    ));
+    // Only an object in view: Empty as well.
+    let mut with_ball = scene.clone();
+    with_ball.add_object(
+        SceneObject::new(
+            ObjectShape::Sphere { radius: 0.05 },
+            Isometry3::translation(0.5, 0.03, 0.0),
+        )
+        .unwrap(),
+    );
+    Renderer::new(&with_ball)
+        .render(&with_ball, &behind, rig.left(), &mut view)
+        .unwrap();
+    assert!(view.count(LABEL_OBJECT) > 1000);
+    assert!(matches!(
+        tracer.hand_contour(&view),
+        Err(Error::Empty { .. })
+    ));
 }
 
 #[test]
@@ -463,7 +390,8 @@ fn stereo_views_see_every_fingertip_on_the_contour() {
     Renderer::new(&scene)
         .render_stereo(&scene, &state, &rig, &mut left, &mut right)
         .unwrap();
-    for (camera, view) in [(rig.left(), &mut left), (rig.right(), &mut right)] {
+    let mut tracer = ContourTracer::new();
+    for (camera, view) in [(rig.left(), &left), (rig.right(), &right)] {
         // The middle of each distal capsule is a hand pixel of its own link.
         for f in FINGERS {
             let distal = model.link_index(&format!("{f}_distal")).unwrap();
@@ -477,7 +405,7 @@ fn stereo_views_see_every_fingertip_on_the_contour() {
             assert_eq!(view.label()[i], LABEL_HAND, "{f}");
             assert_eq!(view.part()[i] as usize, distal, "{f}");
         }
-        let c = view.hand_contour().unwrap();
+        let c = tracer.hand_contour(view).unwrap();
         assert_closed_8_connected(&c);
         assert!(signed_area(&c.points) < 0.0);
         assert!(c.points.len() > 400, "{}", c.points.len());
@@ -496,155 +424,9 @@ fn stereo_views_see_every_fingertip_on_the_contour() {
     }
 }
 
-/// Bit patterns of everything a render writes.
-fn fingerprint(v: &ViewBuffers) -> (Vec<u8>, Vec<u64>, Vec<[u64; 3]>, Vec<u32>) {
-    (
-        v.label().to_vec(),
-        v.depth_m().iter().map(|d| d.to_bits()).collect(),
-        v.point()
-            .iter()
-            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-            .collect(),
-        v.part().to_vec(),
-    )
-}
-
-#[test]
-fn renders_are_identical_across_runs_threads_and_reused_buffers() {
-    let model = hand_model();
-    let mut scene = Scene::new(model.clone()).unwrap();
-    scene.add_object(
-        SceneObject::new(
-            ObjectShape::Cylinder {
-                radius: 0.035,
-                length: 0.1,
-            },
-            Isometry3::translation(0.42, 0.02, 0.0),
-        )
-        .unwrap(),
-    );
-    let rig = rig();
-    let state = state_at(&model, &hand_pose(0.5), Some(&flexed(&model, 0.6)));
-    let render = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut view = ViewBuffers::new();
-            Renderer::new(&scene)
-                .render(&scene, &state, rig.left(), &mut view)
-                .unwrap();
-            let contour = view.hand_contour().unwrap();
-            (fingerprint(&view), contour)
-        })
-    };
-    let one = render(1);
-    assert_eq!(one, render(1));
-    assert_eq!(one, render(2));
-    assert_eq!(one, render(3));
-    // Reused buffers: render another pose first, then this one; the old pixels are gone.
-    let mut renderer = Renderer::new(&scene);
-    let mut view = ViewBuffers::new();
-    let other = state_at(&model, &hand_pose(0.35), None);
-    renderer
-        .render(&scene, &other, rig.left(), &mut view)
-        .unwrap();
-    renderer
-        .render(&scene, &state, rig.left(), &mut view)
-        .unwrap();
-    assert_eq!(fingerprint(&view), one.0);
-    assert_eq!(view.hand_contour().unwrap(), one.1);
-}
-
-#[test]
-fn bad_input_is_an_error() {
-    let model = hand_model();
-    let scene = Scene::new(model.clone()).unwrap();
-    let rig = rig();
-    let mut renderer = Renderer::new(&scene);
-    let mut view = ViewBuffers::new();
-    // The hand entirely behind the cameras: nothing to see, the contour is Empty.
-    let behind = state_at(&model, &hand_pose(-0.5), None);
-    renderer
-        .render(&scene, &behind, rig.left(), &mut view)
-        .unwrap();
-    assert_eq!(view.count(LABEL_HAND), 0);
-    assert!(matches!(view.hand_contour(), Err(Error::Empty { .. })));
-    // Nothing rendered yet: Empty too.
-    assert!(matches!(
-        ViewBuffers::new().hand_contour(),
-        Err(Error::Empty { .. })
-    ));
-
-    // Non-finite object poses.
-    let box_shape = ObjectShape::Box {
-        size: Vector3::new(0.05, 0.05, 0.05),
-    };
-    let nan_pose = Isometry3::translation(0.3, f64::NAN, 0.0);
-    assert!(matches!(
-        SceneObject::new(box_shape, nan_pose),
-        Err(Error::NonFinite { .. })
-    ));
-    let mut object = SceneObject::new(box_shape, Isometry3::translation(0.3, 0.0, 0.0)).unwrap();
-    assert!(matches!(
-        object.set_world_from_object(Isometry3::translation(f64::INFINITY, 0.0, 0.0)),
-        Err(Error::NonFinite { .. })
-    ));
-    assert_eq!(object.world_from_object().translation.x, 0.3);
-    // A non-unit quaternion and bad sizes.
-    let scaled = Isometry3::from_parts(
-        Translation3::identity(),
-        UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(2.0, 0.0, 0.0, 0.0)),
-    );
-    assert!(matches!(
-        SceneObject::new(box_shape, scaled),
-        Err(Error::InvalidParameter { .. })
-    ));
-    for shape in [
-        ObjectShape::Sphere { radius: -0.1 },
-        ObjectShape::Cylinder {
-            radius: 0.1,
-            length: f64::NAN,
-        },
-        ObjectShape::Capsule {
-            radius: 0.0,
-            length: 0.1,
-        },
-        ObjectShape::Box {
-            size: Vector3::new(0.1, 0.0, 0.1),
-        },
-    ] {
-        assert!(matches!(
-            SceneObject::new(shape, Isometry3::identity()),
-            Err(Error::InvalidParameter { .. })
-        ));
-    }
-    // A non-finite hand root pose reaches the renderer through the state.
-    let mut state = model.new_state();
-    model
-        .forward_from(
-            &Isometry3::translation(f64::NAN, 0.0, 0.0),
-            &vec![0.0; model.dof()],
-            &mut state,
-        )
-        .unwrap();
-    assert!(matches!(
-        renderer.render(&scene, &state, rig.left(), &mut view),
-        Err(Error::NonFinite { .. })
-    ));
-    // A state of another model.
-    let other = single_shape_model(r#"<sphere radius="0.1"/>"#);
-    let foreign = other.new_state();
-    assert!(matches!(
-        renderer.render(&scene, &foreign, rig.left(), &mut view),
-        Err(Error::Robot(_))
-    ));
-}
-
-/// Contours traced from reused buffers equal those from fresh buffers while the hand
-/// moves, frame after frame: component ids left outside the current render rectangle by
-/// an earlier trace are never followed (they once put background pixels into the
+/// Contours traced from reused buffers with a reused tracer equal those from fresh ones
+/// while the hand moves, frame after frame: component ids left outside the current
+/// render rectangle by an earlier trace are never followed (they once put background pixels into the
 /// contour where the silhouette touched the rectangle's edge).
 #[test]
 fn tracing_reused_buffers_over_a_moving_hand_equals_fresh_buffers() {
@@ -653,6 +435,8 @@ fn tracing_reused_buffers_over_a_moving_hand_equals_fresh_buffers() {
     let rig = rig();
     let mut renderer = Renderer::new(&scene);
     let mut reused = ViewBuffers::new();
+    // One tracer over all frames: its component ids persist from trace to trace.
+    let mut tracer = ContourTracer::new();
     for k in 0..24 {
         let t = k as f64 / 24.0;
         let mut pose = hand_pose(0.45 + 0.1 * t);
@@ -664,12 +448,12 @@ fn tracing_reused_buffers_over_a_moving_hand_equals_fresh_buffers() {
         renderer
             .render(&scene, &state, rig.left(), &mut reused)
             .unwrap();
-        let from_reused = reused.hand_contour().unwrap();
+        let from_reused = tracer.hand_contour(&reused).unwrap();
         let mut fresh = ViewBuffers::new();
         Renderer::new(&scene)
             .render(&scene, &state, rig.left(), &mut fresh)
             .unwrap();
-        let from_fresh = fresh.hand_contour().unwrap();
+        let from_fresh = ContourTracer::new().hand_contour(&fresh).unwrap();
         assert_eq!(from_reused, from_fresh, "frame {k}");
         assert!(from_reused
             .world

@@ -175,6 +175,23 @@ pub enum Error {
     /// JSON (de)serialisation failed.
     #[error("JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// A motion clip as a whole is malformed (no frames, unknown loop mode, ...).
+    #[error("malformed motion clip: {reason}")]
+    MalformedClip {
+        /// What is wrong, with the values involved.
+        reason: String,
+    },
+    /// A frame of a motion clip is malformed: wrong number of values, a non-finite
+    /// value, a quaternion too far from unit length, or a non-positive frame duration.
+    #[error("motion clip frame {frame}, {field}: {reason}")]
+    MalformedClipFrame {
+        /// Index of the frame in the clip.
+        frame: usize,
+        /// The field of the frame (`"dt"`, `"root_rotation"`, `"right_knee"`, ...).
+        field: &'static str,
+        /// What is wrong, with the values involved.
+        reason: String,
+    },
 }
 
 /// `Result` with [`Error`].

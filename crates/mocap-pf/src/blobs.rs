@@ -918,6 +918,101 @@ pub fn assign_head_and_hands(candidates: &[BlobObservation]) -> Option<[usize; 3
     Some([left, right, head])
 }
 
+/// As [`assign_head_and_hands`], with the candidates' triangulated points: of all
+/// triples (head, two hands) whose hands lie within `max_reach_m` of the head in 3-D
+/// and whose head blob is at least half as large as either hand blob (a face is larger
+/// than a hand at the same distance), the one of largest total area (ties: the lowest
+/// indices). This rejects skin-coloured objects of the room that match in stereo but
+/// cannot belong to the person. Left and right as in [`assign_head_and_hands`]. `None`
+/// without a valid triple, or if `points` and `candidates` differ in length.
+pub fn assign_head_and_hands_3d(
+    candidates: &[BlobObservation],
+    points: &[Point3<f64>],
+    max_reach_m: f64,
+) -> Option<[usize; 3]> {
+    assign_head_and_hands_with(
+        candidates,
+        points,
+        &PersonPrior {
+            max_reach_m,
+            ..PersonPrior::default()
+        },
+    )
+}
+
+/// What a triple of blobs must satisfy to be taken for a person's head and hands
+/// ([`assign_head_and_hands_with`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PersonPrior {
+    /// Both hands within this distance (m) of the head. Default 1.3 m: at most 1 m on
+    /// an adult, plus the depth uncertainty of triangulated blob centroids (at 2.2 m with
+    /// an 11 cm baseline and f = 270 px, one pixel of disparity is 16 cm of depth).
+    pub max_reach_m: f64,
+    /// The head's height range above the floor (world z, m), or `None` for any.
+    /// Default 1.0–2.1 m: a seated or standing adult.
+    pub head_height_m: Option<(f64, f64)>,
+    /// Each hand blob at least this fraction of the head blob's area. Default 0.08: a
+    /// hand covers 15–40 % of a face's pixels at the same distance; specks of the
+    /// room's clutter are smaller.
+    pub min_hand_to_head_area: f64,
+}
+
+impl Default for PersonPrior {
+    fn default() -> Self {
+        Self {
+            max_reach_m: 1.3,
+            head_height_m: Some((1.0, 2.1)),
+            min_hand_to_head_area: 0.08,
+        }
+    }
+}
+
+/// As [`assign_head_and_hands_3d`] with every condition of a [`PersonPrior`].
+pub fn assign_head_and_hands_with(
+    candidates: &[BlobObservation],
+    points: &[Point3<f64>],
+    prior: &PersonPrior,
+) -> Option<[usize; 3]> {
+    let max_reach_m = prior.max_reach_m;
+    let n = candidates.len();
+    if n < 3 || points.len() != n {
+        return None;
+    }
+    let mut best: Option<(f64, [usize; 3])> = None;
+    for h in 0..n {
+        for a in 0..n {
+            for b in a + 1..n {
+                if a == h || b == h {
+                    continue;
+                }
+                let (ch, ca, cb) = (&candidates[h], &candidates[a], &candidates[b]);
+                let reach = |k: usize| (points[k] - points[h]).norm() <= max_reach_m;
+                if !(reach(a) && reach(b) && 2.0 * ch.area >= ca.area.max(cb.area)) {
+                    continue;
+                }
+                if ca.area.min(cb.area) < prior.min_hand_to_head_area * ch.area {
+                    continue;
+                }
+                if let Some((lo, hi)) = prior.head_height_m {
+                    if !(lo..=hi).contains(&points[h].z) {
+                        continue;
+                    }
+                }
+                let score = ch.area + ca.area + cb.area;
+                if best.is_none_or(|(s, _)| score > s) {
+                    let (left, right) = if ca.centroid.x >= cb.centroid.x {
+                        (a, b)
+                    } else {
+                        (b, a)
+                    };
+                    best = Some((score, [left, right, h]));
+                }
+            }
+        }
+    }
+    best.map(|(_, parts)| parts)
+}
+
 // ---------------------------------------------------------------------------------------
 // Stereo matching and triangulation
 // ---------------------------------------------------------------------------------------
@@ -998,6 +1093,12 @@ pub struct StereoMatchParams {
     pub area_weight: f64,
     /// Weight of the log aspect-ratio difference. Default 1.
     pub aspect_weight: f64,
+    /// Gate on the triangulated point's distance from the left camera (m): the working
+    /// range of the head. Default 0.4–8 m. Two hands at the same image rows can be
+    /// crossed (left hand of one view with the right hand of the other); that pair
+    /// triangulates far in front of the person, often within a few decimetres of the
+    /// cameras, and this gate rejects it.
+    pub depth_range_m: (f64, f64),
 }
 
 impl Default for StereoMatchParams {
@@ -1008,6 +1109,7 @@ impl Default for StereoMatchParams {
             epipolar_weight: 1.0,
             area_weight: 1.0,
             aspect_weight: 1.0,
+            depth_range_m: (0.4, 8.0),
         }
     }
 }
@@ -1043,14 +1145,22 @@ impl StereoMatchParams {
                 });
             }
         }
+        let (lo, hi) = self.depth_range_m;
+        if !(lo >= 0.0 && lo <= hi && !lo.is_nan()) {
+            return Err(Error::InvalidParameter {
+                name: "depth_range_m",
+                value: lo,
+                reason: "must be a range 0 <= low <= high",
+            });
+        }
         Ok(())
     }
 }
 
 /// The matching cost of a left and a right blob, `None` when a gate rejects the pair:
-/// epipolar distance above `max_epipolar_px`, area ratio above `max_area_ratio`, or a
+/// epipolar distance above `max_epipolar_px`, area ratio above `max_area_ratio`, a
 /// triangulation that fails (parallel rays, a point behind either camera — a pair with
-/// the wrong sign of disparity). Observations are assumed valid (see [`match_stereo`]).
+/// the wrong sign of disparity), or a point outside `depth_range_m`. Observations are assumed valid (see [`match_stereo`]).
 pub fn stereo_cost(
     left: &BlobObservation,
     right: &BlobObservation,
@@ -1067,7 +1177,11 @@ pub fn stereo_cost(
     if !(d <= params.max_epipolar_px) {
         return None;
     }
-    triangulate(rig, &left.centroid, &right.centroid).ok()?;
+    let p = triangulate(rig, &left.centroid, &right.centroid).ok()?;
+    let range = (p - rig.left().centre()).norm();
+    if !(range >= params.depth_range_m.0 && range <= params.depth_range_m.1) {
+        return None;
+    }
     let area = (left.area - right.area).abs() / left.area.max(right.area);
     let aspect = ((left.height / left.width) / (right.height / right.width))
         .ln()
@@ -1158,6 +1272,9 @@ pub struct StereoBlobParams {
     /// stereo pair nearest to its last 3-D position within this distance (m). Default
     /// 0.25 m.
     pub reacquire_gate_m: f64,
+    /// What a triple of blobs must satisfy at (re-)initialisation to be taken for the
+    /// head and hands ([`assign_head_and_hands_with`]).
+    pub person: PersonPrior,
 }
 
 impl Default for StereoBlobParams {
@@ -1168,6 +1285,7 @@ impl Default for StereoBlobParams {
             stereo: StereoMatchParams::default(),
             use_predicted: true,
             reacquire_gate_m: 0.25,
+            person: PersonPrior::default(),
         }
     }
 }
@@ -1183,6 +1301,30 @@ impl StereoBlobParams {
                 value: self.reacquire_gate_m,
                 reason: "must be finite and non-negative",
             });
+        }
+        let p = &self.person;
+        if !(p.max_reach_m.is_finite() && p.max_reach_m > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "person.max_reach_m",
+                value: p.max_reach_m,
+                reason: "must be finite and positive",
+            });
+        }
+        if !(p.min_hand_to_head_area.is_finite() && p.min_hand_to_head_area >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "person.min_hand_to_head_area",
+                value: p.min_hand_to_head_area,
+                reason: "must be finite and non-negative",
+            });
+        }
+        if let Some((lo, hi)) = p.head_height_m {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                return Err(Error::InvalidParameter {
+                    name: "person.head_height_m",
+                    value: lo,
+                    reason: "must be a finite range (low <= high)",
+                });
+            }
         }
         Ok(())
     }
@@ -1395,7 +1537,8 @@ impl StereoBlobTracker {
             // (Re-)initialisation on the unassigned pairs.
             let free: Vec<usize> = (0..pairs.len()).filter(|&k| !taken[k]).collect();
             let cands: Vec<BlobObservation> = free.iter().map(|&k| pairs[k].left).collect();
-            if let Some(parts) = assign_head_and_hands(&cands) {
+            let points: Vec<Point3<f64>> = free.iter().map(|&k| pairs[k].point).collect();
+            if let Some(parts) = assign_head_and_hands_with(&cands, &points, &self.params.person) {
                 for (f, &c) in found.iter_mut().zip(&parts) {
                     *f = Some(free[c]);
                     taken[free[c]] = true;

@@ -4,10 +4,12 @@ pub mod blobs;
 pub mod cue_study;
 pub mod cues;
 pub mod error;
+pub mod eval;
 pub mod filter;
 pub mod image;
 pub mod model;
 pub mod motion;
+pub mod sim;
 
 pub use blobs::{
     BlobExtractor, BlobParams, BlobTracker, BodyPart, StereoBlobParams, StereoBlobTracker,

@@ -7,9 +7,10 @@
 //! arms, forearms, neck, shoulder girdle) and a sphere (head). [`UpperBody::pose`] runs
 //! the forward kinematics and places the shapes; [`UpperBody::entities`] gives
 //! `f_1(s), f_2(s), f_3(s)` of §III-D, the 3-D positions of the left hand, the right hand
-//! and the head (the model's points `l_palm`, `r_palm` and `head`: the palm centres and
-//! the centre of the head sphere, where the centroids of the skin blobs that the stereo
-//! tracker triangulates lie).
+//! and the head: the area-weighted centroids of the shapes of the links that carry the
+//! points `l_palm`, `r_palm` and `head` (the whole hand with its fingers; head and neck),
+//! which is where the centroids of the skin blobs that the stereo tracker triangulates
+//! lie. They are added to the model as points `blob_l_palm`, `blob_r_palm`, `blob_head`.
 //!
 //! **Silhouette edges** ([`UpperBody::project_edges`]). Every shape's occluding outline
 //! is projected with an ideal pinhole ([`CameraView`]) and sampled every
@@ -32,7 +33,7 @@
 //! state, the shape poses and the edge sample buffer.
 
 use crate::error::{Error, Result};
-use nalgebra::{Isometry3, Point2, Point3, Vector2};
+use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 use oac_core::Camera;
 use robot_model::{BodyShapes, Model, Primitive, ShapePoses, State};
 
@@ -41,6 +42,9 @@ pub const UPPER_BODY_URDF: &str = include_str!("../../../datasets/models/human_u
 
 /// The joints the paper's 14-DOF model locks (at 0 rad).
 pub const LOCKED_JOINTS: [&str; 4] = ["l_wrist_flex", "l_wrist_dev", "r_wrist_flex", "r_wrist_dev"];
+
+/// Prefix of the points [`UpperBody`] adds for `f_1, f_2, f_3` (e.g. `blob_l_palm`).
+pub const BLOB_POINT_PREFIX: &str = "blob_";
 
 /// Smallest bounding radius (m) of the shapes [`UpperBody::paper`] outlines: the palm
 /// box (7.2 cm) is outlined, the finger boxes (4.4–4.6 cm) and the thumb (5.4 cm) are not.
@@ -266,9 +270,25 @@ impl UpperBody {
                 )
             })
             .collect();
+        // f_i: the area-weighted centroid of the shapes of the link that carries each
+        // entity point (the hand with its fingers; the head with the neck), i.e. the
+        // centre of the skin blob the stereo tracker triangulates; the point itself if
+        // its link has no shapes.
+        let mut model = model;
         let mut entity_points = [0; 3];
         for (slot, name) in entity_points.iter_mut().zip(ENTITY_POINTS) {
-            *slot = model.point_index(name)?;
+            let point = model.point_index(name)?;
+            let (link, offset) = {
+                let p = &model.points()[point];
+                (p.link, p.offset)
+            };
+            let (mut sum, mut area) = (Vector3::zeros(), 0.0);
+            for s in shapes.shapes().iter().filter(|s| s.link() == link) {
+                sum += s.link_from_local().translation.vector * s.area();
+                area += s.area();
+            }
+            let centre = if area > 0.0 { sum / area } else { offset };
+            *slot = model.add_point(format!("{BLOB_POINT_PREFIX}{name}"), link, centre)?;
         }
         Ok(Self {
             model,

@@ -259,3 +259,87 @@ pub fn scripted_motion<R: Rng + ?Sized>(
     }
     Ok(out)
 }
+
+/// The recorded clips of `datasets/motions/` that drive sequences (DeepMimic format,
+/// pybullet 3.2.7, zlib licence; see that directory's README).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum RecordedMotion {
+    /// `humanoid3d_punch.txt`: a punch (the paper's Fig. 5).
+    Punch,
+    /// `humanoid3d_dance_a.txt`: dancing with both arms.
+    Dance,
+}
+
+impl RecordedMotion {
+    /// Both clips.
+    pub const ALL: [RecordedMotion; 2] = [RecordedMotion::Punch, RecordedMotion::Dance];
+
+    /// Short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordedMotion::Punch => "punch",
+            RecordedMotion::Dance => "dance",
+        }
+    }
+
+    /// The clip's text (embedded).
+    pub fn text(self) -> &'static str {
+        match self {
+            RecordedMotion::Punch => include_str!("../../../datasets/motions/humanoid3d_punch.txt"),
+            RecordedMotion::Dance => {
+                include_str!("../../../datasets/motions/humanoid3d_dance_a.txt")
+            }
+        }
+    }
+}
+
+/// The joint trajectory of a recorded clip on `body`: the clip resampled to `rate_hz`,
+/// retargeted by inverse kinematics on its landmarks (`robot_model::retarget`, default
+/// settings: the base solved with the limbs), then moved so that the clip's frame-0
+/// floor point is at `placement.pelvis` (x, y) and its initial heading is turned by
+/// `placement.yaw_rad` (the clip faces +x; yaw π faces the cameras). Returns the
+/// configurations and the retargeting's RMS landmark residual (m).
+///
+/// # Errors
+/// Clip and retargeting errors ([`Error::Core`], [`Error::Robot`]).
+pub fn recorded_motion(
+    body: &UpperBody,
+    motion: RecordedMotion,
+    placement: &Placement,
+    rate_hz: f64,
+) -> Result<(Vec<Vec<f64>>, f64)> {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    let clip = oac_core::MotionClip::from_json_str(motion.text())?.resample(rate_hz)?;
+    let retargeter =
+        robot_model::Retargeter::new(body.model(), robot_model::RetargetParams::default())?;
+    let result = retargeter.retarget(&clip)?;
+    let place = Isometry3::from_parts(
+        Translation3::new(placement.pelvis[0], placement.pelvis[1], 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), placement.yaw_rad),
+    );
+    let model = body.model();
+    let mut out = Vec::with_capacity(result.joints.len());
+    for k in 0..result.joints.len() {
+        let Some(q) = result.joints.sample(k) else {
+            continue;
+        };
+        let mut q = q.to_vec();
+        let base = Isometry3::from_parts(
+            Translation3::new(q[0], q[1], q[2]),
+            UnitQuaternion::from_euler_angles(q[5], q[4], q[3]),
+        );
+        let moved = place * base;
+        let (roll, pitch, yaw) = moved.rotation.euler_angles();
+        q[..6].copy_from_slice(&[
+            moved.translation.x,
+            moved.translation.y,
+            moved.translation.z,
+            yaw,
+            pitch,
+            roll,
+        ]);
+        model.clamp(&mut q);
+        out.push(q);
+    }
+    Ok((out, result.rms()))
+}

@@ -760,3 +760,45 @@ fn bad_pipeline_input_is_rejected() {
     assert!(matches!(err, Error::DimensionMismatch { .. }), "{err}");
     assert_eq!(st.positions(), [None; 3]);
 }
+
+#[test]
+fn a_skin_coloured_object_out_of_reach_is_not_taken_for_a_hand() {
+    use mocap_pf::blobs::{assign_head_and_hands_3d, BlobObservation};
+    use nalgebra::{Point2, Point3};
+    let obs = |x: f64, y: f64, area: f64| BlobObservation {
+        centroid: Point2::new(x, y),
+        area,
+        width: area.sqrt(),
+        height: area.sqrt(),
+    };
+    // Head (600 px) at 2.3 m, hands (250, 220 px) beside the body, and a large
+    // skin-coloured box (900 px) on a shelf 4 m away: by area alone the box would win.
+    let cands = [
+        obs(160.0, 60.0, 600.0),
+        obs(120.0, 150.0, 250.0),
+        obs(205.0, 150.0, 220.0),
+        obs(280.0, 80.0, 900.0),
+    ];
+    let points = [
+        Point3::new(2.3, 0.0, 1.65),
+        Point3::new(2.3, -0.3, 1.0),
+        Point3::new(2.3, 0.3, 1.0),
+        Point3::new(4.0, 1.2, 1.5),
+    ];
+    // Left hand = the one on the image's right (x = 205).
+    assert_eq!(
+        assign_head_and_hands_3d(&cands, &points, 1.0),
+        Some([2, 1, 0])
+    );
+    // With the reach gate removed, the box would be taken for the head (largest area).
+    assert_ne!(
+        assign_head_and_hands_3d(&cands, &points, 10.0),
+        Some([2, 1, 0])
+    );
+    // Too few candidates, or mismatched lengths: no assignment.
+    assert_eq!(
+        assign_head_and_hands_3d(&cands[..2], &points[..2], 1.0),
+        None
+    );
+    assert_eq!(assign_head_and_hands_3d(&cands, &points[..3], 1.0), None);
+}

@@ -136,3 +136,46 @@ fn motions_are_deterministic_and_bad_settings_are_errors() {
         Err(Error::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn recorded_clips_retarget_onto_the_tracking_model_in_front_of_the_cameras() {
+    use mocap_pf::motion::{recorded_motion, RecordedMotion};
+    let body = UpperBody::paper().unwrap();
+    let place = Placement {
+        pelvis: [2.3, 0.0, 0.93],
+        yaw_rad: std::f64::consts::PI,
+    };
+    let (qs, rms) = recorded_motion(&body, RecordedMotion::Punch, &place, RATE).unwrap();
+    assert!(rms < 0.025, "punch retargeted with {rms} m RMS");
+    assert!(qs.len() > 25, "{} frames", qs.len());
+    for q in &qs {
+        body.model().check_limits(q).unwrap();
+    }
+    let e = entities(&body, &qs);
+    // The person starts where placed, moves at most 2.2 m (the clip's root travels 1.7 m, 1.9 m at the model's scale: it steps into the
+    // punch), keeps the head up, and punches: one hand moves fast and comes towards the
+    // cameras (−x).
+    assert!(
+        (e[0][2].x - 2.3).abs() < 0.2 && e[0][2].y.abs() < 0.2,
+        "start {}",
+        e[0][2]
+    );
+    for f in &e {
+        let moved = ((f[2].x - 2.3).powi(2) + f[2].y.powi(2)).sqrt();
+        assert!(moved < 2.2 && f[2].z > 1.2, "head at {}", f[2]);
+    }
+    let hand_speed = peak_speed(&e.iter().map(|f| f[0]).collect::<Vec<_>>())
+        .max(peak_speed(&e.iter().map(|f| f[1]).collect::<Vec<_>>()));
+    assert!(
+        (1.5..10.0).contains(&hand_speed),
+        "peak hand speed {hand_speed} m/s"
+    );
+    let nearest = e
+        .iter()
+        .flat_map(|f| [f[0].x, f[1].x])
+        .fold(f64::MAX, f64::min);
+    assert!(
+        nearest < e[0][2].x - 0.3,
+        "no hand came towards the cameras: {nearest}"
+    );
+}

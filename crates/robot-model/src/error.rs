@@ -175,6 +175,17 @@ pub enum Error {
         /// What it must satisfy.
         reason: &'static str,
     },
+    /// A value is NaN or infinite (an object pose, a shape pose from a kinematic
+    /// state).
+    #[error("non-finite value {value} in {what} (index {index})")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// Index of the offending element (see the function's documentation).
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// An error from `oac-core`.
     #[error(transparent)]
     Core(#[from] oac_core::Error),

@@ -4,6 +4,8 @@ pub mod error;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
+pub mod render;
+pub mod retarget;
 pub mod shapes;
 
 pub use error::{Error, Result};
@@ -13,6 +15,8 @@ pub use model::{
     joint_motion, AttachedPoint, Geometry, Joint, JointDesc, JointKind, JointType, Limits, Link,
     LinkDesc, LinkShape, Mimic, Model,
 };
+pub use render::{ObjectShape, PixelRect, Renderer, Scene, SceneObject, ViewBuffers};
+pub use retarget::{BaseMode, LandmarkPoint, RetargetParams, Retargeted, Retargeter};
 pub use shapes::{
     BodyShape, BodyShapes, LocalSample, Primitive, ShapePoses, SurfacePoint, SurfaceSample,
 };

@@ -1,0 +1,462 @@
+//! The evaluation protocol of paper 04 (Azad et al. 2007, §V), called by
+//! `cargo xtask eval azad2007`.
+//!
+//! **Sequences** ([`SequenceSpec`]): rendered by [`crate::sim`] from scripted motions
+//! ([`crate::motion::ScriptedMotion`]) and recorded clips
+//! ([`crate::motion::RecordedMotion`]), each with its own seed. Every sequence starts
+//! with **no initial pose**: the filter is spread over its prior
+//! ([`crate::filter::ParticleFilter::initialise`]), as in §V / Fig. 4.
+//!
+//! **Per frame:** render the stereo pair; run the image pipeline on both images; track,
+//! match and triangulate the skin blobs (`c_1, c_2, c_3`); one filter step with the
+//! edge cue on both gradient maps and the distance cue (the paper's final likelihood,
+//! §III-D) unless a [`CueSet`] ablation says otherwise. The estimate is the weighted
+//! mean configuration.
+//!
+//! **Errors** against the ground truth of the rendered configuration:
+//! - 3-D hand and head errors: `|f_i(ŝ) − f_i(s)|` for the two hands and the head
+//!   ([`crate::model::UpperBody::entities`]);
+//! - joint-angle errors: `|ŝ_j − s_j|` over the eight arm joints (3 per shoulder, elbow);
+//! - a frame is **lost** when the larger hand error exceeds
+//!   [`EvalConfig::lost_threshold_m`];
+//! - **frames to initialise**: the first frame from which both hands and the head stay
+//!   within [`EvalConfig::init_threshold_m`] for five frames.
+//!
+//! Errors are summarised over the frames after initialisation (or over all frames if
+//! the filter never initialised).
+
+use crate::blobs::{StereoBlobParams, StereoBlobTracker};
+use crate::cues::MapRef;
+use crate::error::{Error, Result};
+use crate::filter::{
+    CueSet, FilterParams, NoiseParams, Observation, ParticleFilter, Prior, ViewObservation,
+};
+use crate::image::{Pipeline, PipelineParams, RgbImage, StageTimings};
+use crate::model::{CameraView, UpperBody};
+use crate::motion::{recorded_motion, scripted_motion, Placement, RecordedMotion, ScriptedMotion};
+use crate::sim::{RoomParams, SimParams, Simulator};
+use nalgebra::Point3;
+use oac_core::rng::{item_rng, item_seed};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// Base seed of the sequences (sequence `k` uses `item_seed(SEED, k)`).
+pub const SEED: u64 = 20_070_410;
+
+/// What drives a sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Drive {
+    /// A scripted motion.
+    Scripted(ScriptedMotion),
+    /// A recorded clip.
+    Recorded(RecordedMotion),
+}
+
+/// One test sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SequenceSpec {
+    /// Name in reports.
+    pub name: &'static str,
+    /// The motion.
+    pub drive: Drive,
+    /// Where the person starts.
+    pub placement: Placement,
+    /// The room.
+    pub room: RoomParams,
+}
+
+/// The protocol's sequences: initialisation (standing), the punch of Fig. 5 and a dance
+/// (recorded), waving, reaching to a table and fast arm motion (scripted).
+pub fn sequences() -> Vec<SequenceSpec> {
+    let facing = std::f64::consts::PI;
+    let room = |distractors: usize, table: Option<f64>| RoomParams {
+        wall_distance_m: 4.2,
+        clutter: 5,
+        skin_distractors: distractors,
+        table_at_m: table,
+    };
+    let at = |x: f64, y: f64| Placement {
+        pelvis: [x, y, 0.93],
+        yaw_rad: facing,
+    };
+    vec![
+        SequenceSpec {
+            name: "init",
+            drive: Drive::Scripted(ScriptedMotion::Stand),
+            placement: at(2.4, 0.0),
+            room: room(1, None),
+        },
+        SequenceSpec {
+            // The clip steps 2.1 m towards the cameras and to the person's left while
+            // turning by up to 90°: start far and to the other side, so the person stays
+            // in view.
+            name: "punch",
+            drive: Drive::Recorded(RecordedMotion::Punch),
+            placement: at(3.6, 0.8),
+            room: room(0, None),
+        },
+        SequenceSpec {
+            name: "waving",
+            drive: Drive::Scripted(ScriptedMotion::Waving),
+            placement: at(2.4, 0.0),
+            room: room(2, None),
+        },
+        SequenceSpec {
+            name: "reaching",
+            drive: Drive::Scripted(ScriptedMotion::Reaching),
+            placement: at(2.5, 0.0),
+            room: room(1, Some(1.55)),
+        },
+        SequenceSpec {
+            name: "fast",
+            drive: Drive::Scripted(ScriptedMotion::Fast),
+            placement: at(2.4, 0.0),
+            room: room(0, None),
+        },
+        SequenceSpec {
+            // The clip moves 1.3 m sideways and turns: start on the other side.
+            name: "dance",
+            drive: Drive::Recorded(RecordedMotion::Dance),
+            placement: at(2.8, 0.6),
+            room: room(1, None),
+        },
+    ]
+}
+
+/// Settings of the evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalConfig {
+    /// Frames per sequence (recorded clips: at most their length).
+    pub frames: usize,
+    /// The filter (particles, cues, noise; the prior is set per sequence around the
+    /// first head blob).
+    pub filter: FilterParams,
+    /// The renderer.
+    pub sim: SimParams,
+    /// A frame is lost when a hand is farther than this from the truth (m).
+    pub lost_threshold_m: f64,
+    /// Initialised when both hands and the head are within this (m) for five frames.
+    pub init_threshold_m: f64,
+}
+
+impl EvalConfig {
+    /// The protocol (`quick`: 40 frames per sequence instead of 100, 500 particles).
+    pub fn new(quick: bool) -> Self {
+        Self {
+            frames: if quick { 40 } else { 100 },
+            filter: FilterParams {
+                particles: if quick { 500 } else { 1000 },
+                cues: Default::default(),
+                cue_set: CueSet::PAPER,
+                edge_spacing_px: 3.0,
+                region_spacing_px: 4.0,
+                velocity_factor: 0.5,
+                noise: NoiseParams::default(),
+                prior: Prior {
+                    base_centre: Point3::new(2.4, 0.0, 0.93),
+                    base_half_extent: [0.3, 0.3, 0.05],
+                    yaw_rad: std::f64::consts::PI,
+                    yaw_half_range_rad: 0.35,
+                },
+            },
+            sim: SimParams::default(),
+            lost_threshold_m: 0.15,
+            init_threshold_m: 0.10,
+        }
+    }
+}
+
+/// Time spent per stage over a sequence (Table I).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Timings {
+    /// The image pipeline's stages, both images.
+    pub pipeline: StageTimingsSerde,
+    /// Skin blobs: extraction, tracking, matching, triangulation.
+    pub blobs_s: f64,
+    /// The particle filter.
+    pub filter_s: f64,
+    /// Frames timed.
+    pub frames: usize,
+}
+
+/// [`StageTimings`] in seconds, for reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimingsSerde {
+    /// 3 × 3 smoothing.
+    pub smoothing_s: f64,
+    /// RGB → HSV.
+    pub hsv_s: f64,
+    /// Segmentation.
+    pub segmentation_s: f64,
+    /// Binary gradient.
+    pub gradient_s: f64,
+    /// Spread gradient map.
+    pub gradient_map_s: f64,
+}
+
+impl StageTimingsSerde {
+    fn add(&mut self, t: &StageTimings) {
+        let s = |d: Duration| d.as_secs_f64();
+        self.smoothing_s += s(t.smoothing);
+        self.hsv_s += s(t.hsv);
+        self.segmentation_s += s(t.segmentation);
+        self.gradient_s += s(t.gradient);
+        self.gradient_map_s += s(t.gradient_map);
+    }
+
+    /// Sum of the stages (s).
+    pub fn total_s(&self) -> f64 {
+        self.smoothing_s + self.hsv_s + self.segmentation_s + self.gradient_s + self.gradient_map_s
+    }
+}
+
+impl Timings {
+    /// Tracking time per frame (s): pipeline, blobs and filter.
+    pub fn per_frame_s(&self) -> f64 {
+        (self.pipeline.total_s() + self.blobs_s + self.filter_s) / self.frames.max(1) as f64
+    }
+}
+
+/// The result of one sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SequenceResult {
+    /// Name.
+    pub name: &'static str,
+    /// Frames.
+    pub frames: usize,
+    /// Per frame: left hand, right hand, head errors (m).
+    pub entity_errors_m: Vec<[f64; 3]>,
+    /// Per frame: median absolute arm-joint error (rad).
+    pub joint_errors_rad: Vec<f64>,
+    /// Per frame: whether `c_1, c_2, c_3` were observed.
+    pub observed: Vec<[bool; 3]>,
+    /// Per frame: the distance of each observed `c_i` from the true `f_i(s)` (m).
+    pub blob_errors_m: Vec<[Option<f64>; 3]>,
+    /// Frames to initialise (`None`: never).
+    pub init_frames: Option<usize>,
+    /// Lost frames after initialisation.
+    pub frames_lost: usize,
+    /// Stage timings.
+    pub timings: Timings,
+    /// RMS landmark residual of the retargeting (recorded clips; m).
+    pub retarget_rms_m: Option<f64>,
+}
+
+impl SequenceResult {
+    /// The frames the summaries use: after initialisation, or all.
+    fn summary_frames(&self) -> std::ops::Range<usize> {
+        self.init_frames.unwrap_or(0).min(self.frames)..self.frames
+    }
+
+    /// Mean, median and 95th percentile of the hand errors (both hands; m).
+    pub fn hand_error_summary(&self) -> (f64, f64, f64) {
+        let mut e: Vec<f64> = self.entity_errors_m[self.summary_frames()]
+            .iter()
+            .flat_map(|f| [f[0], f[1]])
+            .collect();
+        summary(&mut e)
+    }
+
+    /// Median head error (m).
+    pub fn head_error_median(&self) -> f64 {
+        let mut e: Vec<f64> = self.entity_errors_m[self.summary_frames()]
+            .iter()
+            .map(|f| f[2])
+            .collect();
+        summary(&mut e).1
+    }
+
+    /// Median of the per-frame joint errors (rad).
+    pub fn joint_error_median(&self) -> f64 {
+        let mut e = self.joint_errors_rad[self.summary_frames()].to_vec();
+        summary(&mut e).1
+    }
+}
+
+fn summary(e: &mut [f64]) -> (f64, f64, f64) {
+    if e.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    e.sort_by(f64::total_cmp);
+    let q = |p: f64| e[((e.len() - 1) as f64 * p).round() as usize];
+    (e.iter().sum::<f64>() / e.len() as f64, q(0.5), q(0.95))
+}
+
+/// Everything the evaluation measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalOutput {
+    /// Per sequence, in [`sequences`] order.
+    pub sequences: Vec<SequenceResult>,
+    /// Settings.
+    pub config: EvalConfig,
+    /// Wall time (s).
+    pub eval_s: f64,
+}
+
+/// The arm joints whose errors are reported.
+const ARM_JOINTS: [&str; 8] = [
+    "l_shoulder_flex",
+    "l_shoulder_abd",
+    "l_shoulder_rot",
+    "l_elbow_flex",
+    "r_shoulder_flex",
+    "r_shoulder_abd",
+    "r_shoulder_rot",
+    "r_elbow_flex",
+];
+
+/// The configurations of a sequence.
+fn motion(
+    body: &UpperBody,
+    spec: &SequenceSpec,
+    frames: usize,
+    rate_hz: f64,
+    seed: u64,
+) -> Result<(Vec<Vec<f64>>, Option<f64>)> {
+    match spec.drive {
+        Drive::Scripted(m) => {
+            let mut rng = item_rng(seed, 1);
+            Ok((
+                scripted_motion(body, m, &spec.placement, frames, rate_hz, &mut rng)?,
+                None,
+            ))
+        }
+        Drive::Recorded(m) => {
+            let (mut qs, rms) = recorded_motion(body, m, &spec.placement, rate_hz)?;
+            qs.truncate(frames);
+            Ok((qs, Some(rms)))
+        }
+    }
+}
+
+/// Runs one sequence with the given filter settings.
+///
+/// # Errors
+/// Component errors.
+pub fn run_sequence(
+    body: &UpperBody,
+    spec: &SequenceSpec,
+    config: &EvalConfig,
+    filter_params: &FilterParams,
+    seed: u64,
+) -> Result<SequenceResult> {
+    let (qs, retarget_rms_m) = motion(body, spec, config.frames, config.sim.rate_hz, seed)?;
+    if qs.is_empty() {
+        return Err(Error::Empty {
+            what: "sequence frames",
+        });
+    }
+    let mut sim = Simulator::new(body, config.sim.clone(), spec.room, item_seed(seed, 2))?;
+    let rig = sim.rig().clone();
+    let views = [
+        CameraView::new(rig.left(), 0.1)?,
+        CameraView::new(rig.right(), 0.1)?,
+    ];
+    let mut pipes = [
+        Pipeline::new(PipelineParams::default())?,
+        Pipeline::new(PipelineParams::default())?,
+    ];
+    let mut blobs = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default())?;
+    let mut params = filter_params.clone();
+    // The prior: around where the person is expected (the protocol's placement), as a
+    // robot would look for a person in front of it; not the true first pose.
+    params.prior.base_centre =
+        Point3::new(spec.placement.pelvis[0], spec.placement.pelvis[1], 0.93);
+    let mut filter = ParticleFilter::new(body.clone(), params, item_seed(seed, 3))?;
+    filter.initialise();
+    let arm: Vec<usize> = ARM_JOINTS
+        .iter()
+        .map(|j| body.model().dof_index(j))
+        .collect::<std::result::Result<_, _>>()?;
+    let (w, h) = (config.sim.width as usize, config.sim.height as usize);
+    let (mut left, mut right) = (RgbImage::default(), RgbImage::default());
+    let mut ws = body.new_workspace();
+    let mut timings = Timings::default();
+    let (mut entity_errors_m, mut joint_errors_rad, mut observed) =
+        (Vec::new(), Vec::new(), Vec::new());
+    let mut blob_errors_m = Vec::new();
+    for (k, q) in qs.iter().enumerate() {
+        sim.render(q, k as u64, &mut left, &mut right)?;
+        for (pipe, img) in pipes.iter_mut().zip([&left, &right]) {
+            pipe.process(img)?;
+            timings.pipeline.add(&pipe.timings());
+        }
+        let t = Instant::now();
+        let c = blobs.update_masks(pipes[0].skin().as_slice(), pipes[1].skin().as_slice(), w, h)?;
+        timings.blobs_s += t.elapsed().as_secs_f64();
+        let v = [
+            ViewObservation {
+                view: &views[0],
+                gradient: MapRef::new(pipes[0].gradient_map().as_slice(), w, h)?,
+                foreground: None,
+            },
+            ViewObservation {
+                view: &views[1],
+                gradient: MapRef::new(pipes[1].gradient_map().as_slice(), w, h)?,
+                foreground: None,
+            },
+        ];
+        let t = Instant::now();
+        let est = filter.step(&Observation {
+            views: &v,
+            entities: c,
+        })?;
+        timings.filter_s += t.elapsed().as_secs_f64();
+        timings.frames += 1;
+        body.pose(q, &mut ws)?;
+        let truth = body.entities(&ws)?;
+        body.pose(&est.mean, &mut ws)?;
+        let got = body.entities(&ws)?;
+        entity_errors_m.push([0, 1, 2].map(|i| (got[i] - truth[i]).norm()));
+        let mut je: Vec<f64> = arm.iter().map(|&j| (est.mean[j] - q[j]).abs()).collect();
+        joint_errors_rad.push(summary(&mut je).1);
+        observed.push(c.map(|p| p.is_some()));
+        blob_errors_m.push([0, 1, 2].map(|i| c[i].map(|p| (p - truth[i]).norm())));
+    }
+    let frames = qs.len();
+    let ok: Vec<bool> = entity_errors_m
+        .iter()
+        .map(|e| e.iter().all(|&v| v <= config.init_threshold_m))
+        .collect();
+    let init_frames = (0..frames).find(|&k| k + 5 <= frames && ok[k..k + 5].iter().all(|&b| b));
+    let frames_lost = entity_errors_m[init_frames.unwrap_or(0)..]
+        .iter()
+        .filter(|e| e[0].max(e[1]) > config.lost_threshold_m)
+        .count();
+    Ok(SequenceResult {
+        name: spec.name,
+        frames,
+        entity_errors_m,
+        joint_errors_rad,
+        observed,
+        blob_errors_m,
+        init_frames,
+        frames_lost,
+        timings,
+        retarget_rms_m,
+    })
+}
+
+/// Runs the protocol on every sequence.
+///
+/// # Errors
+/// Component errors.
+pub fn run(config: &EvalConfig) -> Result<EvalOutput> {
+    let start = Instant::now();
+    let body = UpperBody::paper()?;
+    let mut sequences_out = Vec::new();
+    for (k, spec) in sequences().iter().enumerate() {
+        sequences_out.push(run_sequence(
+            &body,
+            spec,
+            config,
+            &config.filter,
+            item_seed(SEED, k as u64),
+        )?);
+    }
+    Ok(EvalOutput {
+        sequences: sequences_out,
+        config: config.clone(),
+        eval_s: start.elapsed().as_secs_f64(),
+    })
+}
