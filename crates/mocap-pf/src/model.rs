@@ -384,35 +384,25 @@ impl UpperBody {
                 Outline::Capsule {
                     half_height,
                     radius,
-                } => {
-                    // The axis runs along the local y (parry's convention).
-                    let a = camera_from_local * Point3::new(0.0, half_height, 0.0);
-                    let b = camera_from_local * Point3::new(0.0, -half_height, 0.0);
-                    let (Some(pa), Some(pb)) = (
-                        view.pixel_of_camera_point(&a),
-                        view.pixel_of_camera_point(&b),
-                    ) else {
-                        continue;
-                    };
-                    let d = pb - pa;
-                    let len = d.norm();
-                    if len < 1e-9 {
-                        // Seen end-on: the outline is the circle of the nearer cap.
-                        let z = a.z.min(b.z);
-                        sample_circle(pa, view.projected_radius(radius, z), spacing_px, edges);
-                        continue;
+                } => match capsule_image(view, &camera_from_local, half_height, radius) {
+                    None => {}
+                    Some(CapsuleImage::EndOn { centre, radius }) => {
+                        sample_circle(centre, radius, spacing_px, edges);
                     }
-                    let normal = Vector2::new(-d.y, d.x) / len;
-                    let (ra, rb) = (
-                        view.projected_radius(radius, a.z),
-                        view.projected_radius(radius, b.z),
-                    );
-                    for side in [1.0, -1.0] {
-                        let p0 = pa + normal * (side * ra);
-                        let p1 = pb + normal * (side * rb);
-                        sample_segment(p0, p1, spacing_px, edges);
+                    Some(CapsuleImage::Side {
+                        pa,
+                        pb,
+                        normal,
+                        ra,
+                        rb,
+                    }) => {
+                        for side in [1.0, -1.0] {
+                            let p0 = pa + normal * (side * ra);
+                            let p1 = pb + normal * (side * rb);
+                            sample_segment(p0, p1, spacing_px, edges);
+                        }
                     }
-                }
+                },
                 Outline::Sphere { radius } => {
                     let c = camera_from_local * Point3::origin();
                     if let Some(pc) = view.pixel_of_camera_point(&c) {
@@ -420,23 +410,9 @@ impl UpperBody {
                     }
                 }
                 Outline::Box { half_extents: h } => {
-                    corners.clear();
-                    let mut visible = true;
-                    for k in 0..8u8 {
-                        let s = |bit: u8| if k & bit == 0 { -1.0 } else { 1.0 };
-                        let p = camera_from_local * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
-                        match view.pixel_of_camera_point(&p) {
-                            Some(px) => corners.push(px),
-                            None => {
-                                visible = false;
-                                break;
-                            }
-                        }
-                    }
-                    if !visible {
+                    if !box_hull(view, &camera_from_local, &h, corners, hull) {
                         continue;
                     }
-                    convex_hull(corners, hull);
                     for k in 0..hull.len() {
                         let (p0, p1) = (hull[k], hull[(k + 1) % hull.len()]);
                         sample_segment(p0, p1, spacing_px, edges);
@@ -485,39 +461,32 @@ impl UpperBody {
                 Outline::Capsule {
                     half_height,
                     radius,
-                } => {
-                    let a = camera_from_local * Point3::new(0.0, half_height, 0.0);
-                    let b = camera_from_local * Point3::new(0.0, -half_height, 0.0);
-                    let (Some(pa), Some(pb)) = (
-                        view.pixel_of_camera_point(&a),
-                        view.pixel_of_camera_point(&b),
-                    ) else {
-                        continue;
-                    };
-                    let d = pb - pa;
-                    let len = d.norm();
-                    if len < 1e-9 {
-                        let z = a.z.min(b.z);
-                        sample_disc(pa, view.projected_radius(radius, z), spacing_px, out);
-                        continue;
+                } => match capsule_image(view, &camera_from_local, half_height, radius) {
+                    None => {}
+                    Some(CapsuleImage::EndOn { centre, radius }) => {
+                        sample_disc(centre, radius, spacing_px, out);
                     }
-                    let normal = Vector2::new(-d.y, d.x) / len;
-                    let (ra, rb) = (
-                        view.projected_radius(radius, a.z),
-                        view.projected_radius(radius, b.z),
-                    );
-                    let steps = ((len / spacing_px).round() as usize).max(1);
-                    for k in 0..steps {
-                        let t = (k as f64 + 0.5) / steps as f64;
-                        let c = pa + d * t;
-                        let r = ra + (rb - ra) * t;
-                        let across = ((2.0 * r / spacing_px).round() as usize).max(1);
-                        for m in 0..across {
-                            let u = -r + (m as f64 + 0.5) * (2.0 * r / across as f64);
-                            out.push(c + normal * u);
+                    Some(CapsuleImage::Side {
+                        pa,
+                        pb,
+                        normal,
+                        ra,
+                        rb,
+                    }) => {
+                        let d = pb - pa;
+                        let steps = ((d.norm() / spacing_px).round() as usize).max(1);
+                        for k in 0..steps {
+                            let t = (k as f64 + 0.5) / steps as f64;
+                            let c = pa + d * t;
+                            let r = ra + (rb - ra) * t;
+                            let across = ((2.0 * r / spacing_px).round() as usize).max(1);
+                            for m in 0..across {
+                                let u = -r + (m as f64 + 0.5) * (2.0 * r / across as f64);
+                                out.push(c + normal * u);
+                            }
                         }
                     }
-                }
+                },
                 Outline::Sphere { radius } => {
                     let c = camera_from_local * Point3::origin();
                     if let Some(pc) = view.pixel_of_camera_point(&c) {
@@ -525,18 +494,9 @@ impl UpperBody {
                     }
                 }
                 Outline::Box { half_extents: h } => {
-                    corners.clear();
-                    for k in 0..8u8 {
-                        let s = |bit: u8| if k & bit == 0 { -1.0 } else { 1.0 };
-                        let p = camera_from_local * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
-                        if let Some(px) = view.pixel_of_camera_point(&p) {
-                            corners.push(px);
-                        }
-                    }
-                    if corners.len() < 8 {
+                    if !box_hull(view, &camera_from_local, &h, corners, hull) {
                         continue;
                     }
-                    convex_hull(corners, hull);
                     let (mut x0, mut y0, mut x1, mut y1) = (
                         f64::INFINITY,
                         f64::INFINITY,
@@ -569,6 +529,73 @@ impl UpperBody {
         }
         Ok(out.len())
     }
+}
+
+/// The image of a capsule (module docs).
+enum CapsuleImage {
+    /// The projected axis `pa → pb`, its unit normal and the projected radii at its ends.
+    Side {
+        pa: Point2<f64>,
+        pb: Point2<f64>,
+        normal: Vector2<f64>,
+        ra: f64,
+        rb: f64,
+    },
+    /// Seen end-on: the circle of the nearer cap.
+    EndOn { centre: Point2<f64>, radius: f64 },
+}
+
+/// The image of a capsule whose axis runs along its local y (parry's convention), `None`
+/// if an end is nearer than the view's `z_min`.
+fn capsule_image(
+    view: &CameraView,
+    camera_from_local: &Isometry3<f64>,
+    half_height: f64,
+    radius: f64,
+) -> Option<CapsuleImage> {
+    let a = camera_from_local * Point3::new(0.0, half_height, 0.0);
+    let b = camera_from_local * Point3::new(0.0, -half_height, 0.0);
+    let (pa, pb) = (
+        view.pixel_of_camera_point(&a)?,
+        view.pixel_of_camera_point(&b)?,
+    );
+    let d = pb - pa;
+    let len = d.norm();
+    if len < 1e-9 {
+        return Some(CapsuleImage::EndOn {
+            centre: pa,
+            radius: view.projected_radius(radius, a.z.min(b.z)),
+        });
+    }
+    Some(CapsuleImage::Side {
+        pa,
+        pb,
+        normal: Vector2::new(-d.y, d.x) / len,
+        ra: view.projected_radius(radius, a.z),
+        rb: view.projected_radius(radius, b.z),
+    })
+}
+
+/// The convex hull of a box's eight projected corners into `hull` (`corners` is
+/// scratch); `false` if a corner is nearer than the view's `z_min`.
+fn box_hull(
+    view: &CameraView,
+    camera_from_local: &Isometry3<f64>,
+    h: &Vector3<f64>,
+    corners: &mut Vec<Point2<f64>>,
+    hull: &mut Vec<Point2<f64>>,
+) -> bool {
+    corners.clear();
+    for k in 0..8u8 {
+        let s = |bit: u8| if k & bit == 0 { -1.0 } else { 1.0 };
+        let p = camera_from_local * Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z);
+        match view.pixel_of_camera_point(&p) {
+            Some(px) => corners.push(px),
+            None => return false,
+        }
+    }
+    convex_hull(corners, hull);
+    true
 }
 
 /// Grid points every `spacing` px inside a disc (at least its centre).
