@@ -81,12 +81,11 @@
 
 use crate::error::{Error, Result};
 use crate::kinematics::State;
-use crate::model::Model;
+use crate::model::{Geometry, Model};
 use crate::shapes::{BodyShapes, Primitive, ShapePoses};
 use nalgebra::{Isometry3, Matrix3, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 use oac_core::{Camera, Intrinsics, StereoRig};
 use rayon::prelude::*;
-use std::f64::consts::FRAC_PI_2;
 use std::path::Path;
 
 /// Label of a pixel that sees nothing.
@@ -157,27 +156,17 @@ impl ObjectShape {
                 })
             }
         };
-        // +90° about x maps the local y axis onto the object's z axis.
-        let y_to_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
-        Ok(match *self {
+        let geometry = match *self {
             ObjectShape::Box { size } => {
                 for &s in size.iter() {
                     positive("box size", s)?;
                 }
-                (
-                    Primitive::Cuboid {
-                        half_extents: size * 0.5,
-                    },
-                    UnitQuaternion::identity(),
-                )
+                Geometry::Box { size }
             }
-            ObjectShape::Cylinder { radius, length } => (
-                Primitive::Cylinder {
-                    half_height: 0.5 * positive("cylinder length", length)?,
-                    radius: positive("cylinder radius", radius)?,
-                },
-                y_to_z,
-            ),
+            ObjectShape::Cylinder { radius, length } => Geometry::Cylinder {
+                radius: positive("cylinder radius", radius)?,
+                length: positive("cylinder length", length)?,
+            },
             ObjectShape::Capsule { radius, length } => {
                 if !(length.is_finite() && length >= 0.0) {
                     return Err(Error::InvalidParameter {
@@ -186,20 +175,20 @@ impl ObjectShape {
                         reason: "must be finite and non-negative (m)",
                     });
                 }
-                (
-                    Primitive::Capsule {
-                        half_height: 0.5 * length,
-                        radius: positive("capsule radius", radius)?,
-                    },
-                    y_to_z,
-                )
+                Geometry::Capsule {
+                    radius: positive("capsule radius", radius)?,
+                    length,
+                }
             }
-            ObjectShape::Sphere { radius } => (
-                Primitive::Ball {
-                    radius: positive("sphere radius", radius)?,
-                },
-                UnitQuaternion::identity(),
-            ),
+            ObjectShape::Sphere { radius } => Geometry::Sphere {
+                radius: positive("sphere radius", radius)?,
+            },
+        };
+        // The same URDF → parry conversion as the link shapes (z axis → local y).
+        Primitive::from_geometry(&geometry).ok_or(Error::InvalidParameter {
+            name: "object shape",
+            value: f64::NAN,
+            reason: "has no primitive",
         })
     }
 }

@@ -171,7 +171,7 @@ impl Primitive {
 
     /// The primitive of a URDF geometry and the rotation `shape_from_local` that maps
     /// its local (parry) frame into the URDF shape frame; `None` for meshes.
-    fn from_geometry(g: &Geometry) -> Option<(Primitive, UnitQuaternion<f64>)> {
+    pub(crate) fn from_geometry(g: &Geometry) -> Option<(Primitive, UnitQuaternion<f64>)> {
         // +90° about x maps parry's y axis onto URDF's z axis.
         let y_to_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
         match g {
