@@ -307,6 +307,78 @@ impl HeatMap {
     }
 }
 
+/// An RGB picture (e.g. camera images with an overlay, tiled), written as a PNG of its
+/// own size, with optional text labels drawn on it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbImageFig {
+    /// File-safe name: the PNG is `fig/<paper>[.quick]-<name>.png`.
+    pub name: String,
+    /// Title (the caption on the results page; not drawn into the image).
+    pub title: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major, interleaved `R, G, B` samples, `3 · width · height` of them.
+    pub rgb: Vec<u8>,
+    /// Text drawn on the picture: top-left pixel `(x, y)` of each label and its text.
+    pub labels: Vec<(i32, i32, String)>,
+}
+
+impl RgbImageFig {
+    /// Checks the name and that the samples fill the picture.
+    pub fn check(&self) -> Result<()> {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            bail!("image name {:?} is not file-safe", self.name);
+        }
+        if self.width == 0 || self.height == 0 {
+            bail!("image {:?} is empty", self.name);
+        }
+        let expected = 3 * self.width as usize * self.height as usize;
+        if self.rgb.len() != expected {
+            bail!(
+                "image {:?}: {} samples for {} × {} RGB pixels ({expected})",
+                self.name,
+                self.rgb.len(),
+                self.width,
+                self.height
+            );
+        }
+        Ok(())
+    }
+
+    /// Writes the picture as a PNG of `width × height` pixels, with its labels in white
+    /// on a dark box.
+    pub fn write_png(&self, path: &Path) -> Result<()> {
+        self.check()?;
+        register_font();
+        let err = |e: &dyn std::fmt::Display| anyhow!("drawing {}: {e}", path.display());
+        let mut backend = BitMapBackend::new(path, (self.width, self.height));
+        backend
+            .blit_bitmap((0, 0), (self.width, self.height), &self.rgb)
+            .map_err(|e| err(&e))?;
+        let root = backend.into_drawing_area();
+        let font = ("sans-serif", 14).into_font().color(&WHITE);
+        for (x, y, text) in &self.labels {
+            let (w, h) = root.estimate_text_size(text, &font).map_err(|e| err(&e))?;
+            root.draw(&Rectangle::new(
+                [(*x, *y), (x + w as i32 + 6, y + h as i32 + 4)],
+                BLACK.mix(0.6).filled(),
+            ))
+            .map_err(|e| err(&e))?;
+            root.draw_text(text, &font, (x + 3, y + 2))
+                .map_err(|e| err(&e))?;
+        }
+        root.present().map_err(|e| err(&e))?;
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -374,6 +446,35 @@ mod tests {
         assert_eq!(colormap(1.0), RGBColor(253, 231, 37));
         h.values.pop();
         assert!(h.check().is_err());
+    }
+
+    #[test]
+    fn rgb_images_keep_their_pixels_and_validate() {
+        let (w, h) = (64u32, 48u32);
+        let rgb: Vec<u8> = (0..w * h)
+            .flat_map(|i| [(i % w) as u8 * 4, (i / w) as u8 * 5, 200])
+            .collect();
+        let mut img = RgbImageFig {
+            name: "tiles".into(),
+            title: "frames".into(),
+            width: w,
+            height: h,
+            rgb,
+            labels: vec![(2, 30, "frame 3".into())],
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("i.png");
+        img.write_png(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        // The IHDR chunk holds the size: width and height big-endian at bytes 16..24.
+        assert_eq!(&bytes[16..20], &w.to_be_bytes());
+        assert_eq!(&bytes[20..24], &h.to_be_bytes());
+        img.rgb.pop();
+        assert!(img.check().is_err());
+        img.rgb.push(0);
+        img.name = "a/b".into();
+        assert!(img.check().is_err());
     }
 
     #[test]

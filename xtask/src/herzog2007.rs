@@ -647,5 +647,6 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         wall_time_s: 0.0,
         figures: Vec::new(),
         heatmaps: Vec::new(),
+        images: vec![],
     })
 }

@@ -327,5 +327,6 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         wall_time_s: 0.0,
         figures: vec![],
         heatmaps,
+        images: vec![],
     })
 }

@@ -2,6 +2,7 @@
 //! generation with manifests, and evaluation reports with baseline checks.
 //! Orchestration only; the algorithms live in the crates.
 
+pub mod azad2007;
 pub mod figure;
 pub mod gen;
 pub mod herzog2007;

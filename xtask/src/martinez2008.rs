@@ -323,6 +323,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         wall_time_s: 0.0,
         figures: vec![],
         heatmaps: vec![],
+        images: vec![],
     })
 }
 

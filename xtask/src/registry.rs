@@ -110,7 +110,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Azad et al., Stereo-based markerless human motion capture for humanoid robot systems (ICRA 2007)",
         krate: "mocap-pf",
         issue: 8,
-        eval: None,
+        eval: Some(crate::azad2007::eval),
     },
     Paper {
         id: "grest2007",

@@ -6,7 +6,7 @@
 //! metric's unit: `--check` fails when `value` is worse than the baseline's value by
 //! more than the *baseline's* `tol` (a run cannot loosen its own tolerance).
 
-use crate::figure::{Figure, HeatMap};
+use crate::figure::{Figure, HeatMap, RgbImageFig};
 use crate::registry::{EvalContext, Paper};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
@@ -91,6 +91,10 @@ pub struct Report {
     /// Heat maps, written like the figures.
     #[serde(skip)]
     pub heatmaps: Vec<HeatMap>,
+    /// RGB pictures (camera images with overlays), written like the figures at their
+    /// own size (not in the JSON, so a baseline without them parses).
+    #[serde(skip)]
+    pub images: Vec<RgbImageFig>,
 }
 
 impl Table {
@@ -211,7 +215,8 @@ pub fn to_markdown(r: &Report) -> String {
         .figures
         .iter()
         .map(|f| (&f.title, &f.name))
-        .chain(r.heatmaps.iter().map(|h| (&h.title, &h.name)));
+        .chain(r.heatmaps.iter().map(|h| (&h.title, &h.name)))
+        .chain(r.images.iter().map(|i| (&i.title, &i.name)));
     for (title, name) in figs {
         s += &format!("![{title}](fig/{}-{name}.png)\n\n", stem(&r.paper, r.quick));
     }
@@ -347,7 +352,7 @@ pub fn run_evals(
 /// so an interrupted run never leaves a half-written baseline.
 pub fn write_report(r: &Report, dir: &Path, stem: &str) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    if !r.figures.is_empty() || !r.heatmaps.is_empty() {
+    if !r.figures.is_empty() || !r.heatmaps.is_empty() || !r.images.is_empty() {
         let fig_dir = dir.join("fig");
         std::fs::create_dir_all(&fig_dir)?;
         for f in &r.figures {
@@ -355,6 +360,9 @@ pub fn write_report(r: &Report, dir: &Path, stem: &str) -> Result<()> {
         }
         for h in &r.heatmaps {
             h.write_png(&fig_dir.join(format!("{stem}-{}.png", h.name)), 1000, 560)?;
+        }
+        for i in &r.images {
+            i.write_png(&fig_dir.join(format!("{stem}-{}.png", i.name)))?;
         }
     }
     let json = serde_json::to_string_pretty(r)? + "\n";
@@ -430,6 +438,7 @@ mod tests {
             wall_time_s: 0.0,
             figures: vec![],
             heatmaps: vec![],
+            images: vec![],
         }
     }
 
@@ -513,6 +522,14 @@ mod tests {
                     style: crate::figure::Style::Line,
                 }],
             });
+            r.images.push(RgbImageFig {
+                name: "overlay".into(),
+                title: "overlay".into(),
+                width: 4,
+                height: 2,
+                rgb: vec![128; 24],
+                labels: vec![],
+            });
             Ok(r)
         }
         let dir = tempfile::tempdir().unwrap();
@@ -537,6 +554,8 @@ mod tests {
         let page = std::fs::read_to_string(dir.path().join("test.quick.md")).unwrap();
         assert!(page.contains("![curve](fig/test.quick-curve.png)"));
         assert!(dir.path().join("fig/test.quick-curve.png").exists());
+        assert!(page.contains("![overlay](fig/test.quick-overlay.png)"));
+        assert!(dir.path().join("fig/test.quick-overlay.png").exists());
         assert!(dir.path().join("test.quick.json").exists());
         assert!(dir.path().join("test.quick.md").exists());
         let o = run_evals(&[&paper], &ctx, dir.path(), true).unwrap();

@@ -255,6 +255,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         wall_time_s: 0.0,
         figures,
         heatmaps: vec![],
+        images: vec![],
     })
 }
 

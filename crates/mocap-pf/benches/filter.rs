@@ -99,6 +99,8 @@ fn bench(c: &mut Criterion) {
             yaw_rad: std::f64::consts::PI,
             yaw_half_range_rad: 0.3,
         },
+        entity_gate_m: None,
+        gate_release_frames: 0,
     };
     c.bench_function("mocap-pf/model/pose", |b| {
         b.iter(|| body.pose(black_box(&q), &mut ws).expect("pose"))

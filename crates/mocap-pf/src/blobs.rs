@@ -641,7 +641,8 @@ impl Track {
 ///    area is within `merge_area_tolerance` of the sum of their areas (and larger than
 ///    `1 + merge_area_tolerance` times the largest of the others). All tracks of such
 ///    a blob become [`TrackState::Merged`] and keep their predicted states, so none of
-///    them jumps onto the merged centroid. A track that was merged in the previous frame
+///    them jumps onto the merged centroid, held inside the merged blob's box (grown by
+///    the margin; the velocity component that would leave it is zeroed). A track that was merged in the previous frame
 ///    stays merged while its detection is larger than `(1 + merge_area_tolerance)` times
 ///    its own area (the partner may have left the gate meanwhile).
 /// 4. **Update** measured tracks: position = the detection's centroid, velocity
@@ -807,7 +808,21 @@ impl BlobTracker {
             let xp = self.predicted[i];
             if let Some(j) = self.merged_into[i] {
                 t.state = TrackState::Merged;
-                t.position = xp;
+                // The merged blob bounds the track: a prediction that leaves its box is
+                // held at the box's edge and stops moving that way.
+                let (x0, y0, x1, y1) = blobs[j].bbox;
+                let m = 0.5 + p.merge_margin_px;
+                let held = Point2::new(
+                    xp.x.clamp(x0 as f64 - m, x1 as f64 + m),
+                    xp.y.clamp(y0 as f64 - m, y1 as f64 + m),
+                );
+                if held.x != xp.x {
+                    t.velocity.x = 0.0;
+                }
+                if held.y != xp.y {
+                    t.velocity.y = 0.0;
+                }
+                t.position = held;
                 t.blob = Some(j);
                 t.missed = 0;
                 t.unmeasured += 1;
@@ -920,8 +935,7 @@ pub fn assign_head_and_hands(candidates: &[BlobObservation]) -> Option<[usize; 3
 
 /// As [`assign_head_and_hands`], with the candidates' triangulated points: of all
 /// triples (head, two hands) whose hands lie within `max_reach_m` of the head in 3-D
-/// and whose head blob is at least half as large as either hand blob (a face is larger
-/// than a hand at the same distance), the one of largest total area (ties: the lowest
+/// and whose head blob is at least half as large as either hand blob, the one of largest total area (ties: the lowest
 /// indices). This rejects skin-coloured objects of the room that match in stereo but
 /// cannot belong to the person. Left and right as in [`assign_head_and_hands`]. `None`
 /// without a valid triple, or if `points` and `candidates` differ in length.
@@ -933,9 +947,14 @@ pub fn assign_head_and_hands_3d(
     assign_head_and_hands_with(
         candidates,
         points,
+        None,
         &PersonPrior {
             max_reach_m,
-            ..PersonPrior::default()
+            head_height_m: None,
+            min_hand_to_head_area: 0.0,
+            max_hand_to_head_area: 2.0,
+            min_shirt_fraction: 0.0,
+            max_hand_behind_head_m: f64::INFINITY,
         },
     )
 }
@@ -944,60 +963,156 @@ pub fn assign_head_and_hands_3d(
 /// ([`assign_head_and_hands_with`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PersonPrior {
-    /// Both hands within this distance (m) of the head. Default 1.3 m: at most 1 m on
-    /// an adult, plus the depth uncertainty of triangulated blob centroids (at 2.2 m with
-    /// an 11 cm baseline and f = 270 px, one pixel of disparity is 16 cm of depth).
+    /// Both hands within this distance (m) of the head. Default 1.05 m: from the head's
+    /// centre to the shoulder about 0.3 m and from the shoulder to the palm about
+    /// 0.65 m on an adult, plus the depth noise of triangulated blob centroids (3–6 cm
+    /// RMS at 2.4 m with an 11 cm baseline and f = 270 px; one pixel of disparity is
+    /// about 20 cm of depth there).
     pub max_reach_m: f64,
     /// The head's height range above the floor (world z, m), or `None` for any.
     /// Default 1.0–2.1 m: a seated or standing adult.
     pub head_height_m: Option<(f64, f64)>,
-    /// Each hand blob at least this fraction of the head blob's area. Default 0.08: a
-    /// hand covers 15–40 % of a face's pixels at the same distance; specks of the
-    /// room's clutter are smaller.
+    /// Each hand blob's area, scaled to the head's distance from the camera
+    /// (`A_hand · (r_hand / r_head)²`), at least this fraction of the head blob's area.
+    /// Default 0.08: a hand covers 15–40 % of a head's pixels at the same distance;
+    /// specks of the room's clutter are smaller.
     pub min_hand_to_head_area: f64,
+    /// … and at most this fraction. Default 0.5: skin-coloured objects of the room
+    /// that are as large as a face (posters, furniture) are rejected, even when they
+    /// lie far behind the person and look small.
+    pub max_hand_to_head_area: f64,
+    /// With a foreground mask ([`StereoBlobTracker::update_with_foreground`]): the
+    /// smallest fraction of shirt pixels next to a blob for it to be taken for the head
+    /// (below it) or a hand (around it) at (re-)acquisition. Default 0.1.
+    pub min_shirt_fraction: f64,
+    /// With the stereo geometry: a hand at most this far (m) behind the head along the
+    /// head's viewing ray, plus the depth of one pixel of disparity at the head's range
+    /// (`r² / (f b)`). Default 0.5 m: a person facing the cameras, an arm swung back;
+    /// skin-coloured objects on the wall behind the person are rejected.
+    pub max_hand_behind_head_m: f64,
 }
 
 impl Default for PersonPrior {
     fn default() -> Self {
         Self {
-            max_reach_m: 1.3,
+            max_reach_m: 1.05,
             head_height_m: Some((1.0, 2.1)),
             min_hand_to_head_area: 0.08,
+            max_hand_to_head_area: 0.5,
+            min_shirt_fraction: 0.04,
+            max_hand_behind_head_m: 0.5,
         }
     }
 }
 
-/// As [`assign_head_and_hands_3d`] with every condition of a [`PersonPrior`].
+impl PersonPrior {
+    /// Whether a hand at `hand` may belong to the head at `head`: within
+    /// [`PersonPrior::max_reach_m`] and, with the stereo rig, not more than
+    /// [`PersonPrior::max_hand_behind_head_m`] (plus one pixel of disparity's depth at
+    /// the head's range) behind the head along its viewing ray from the left camera.
+    pub fn hand_reach_ok(
+        &self,
+        hand: &Point3<f64>,
+        head: &Point3<f64>,
+        rig: Option<&StereoRig>,
+    ) -> bool {
+        if (hand - head).norm() > self.max_reach_m {
+            return false;
+        }
+        let Some(rig) = rig else {
+            return true;
+        };
+        let centre = rig.left().centre();
+        let Some(ray) = (head - centre).try_normalize(1e-9) else {
+            return true;
+        };
+        let range = (head - centre).norm();
+        let fb = rig.left().intrinsics().focal().0 * rig.baseline();
+        let slack = if fb > 0.0 { range * range / fb } else { 0.0 };
+        (hand - head).dot(&ray) <= self.max_hand_behind_head_m + slack
+    }
+
+    /// Whether a hand blob of `hand_area` px at `hand_point` has a plausible size next to
+    /// a head blob of `head_area` px at `head_point`, both seen from `camera_centre`
+    /// ([`PersonPrior::min_hand_to_head_area`], [`PersonPrior::max_hand_to_head_area`]);
+    /// without a camera centre the areas are compared as they are.
+    pub fn hand_size_ok(
+        &self,
+        hand_area: f64,
+        hand_point: &Point3<f64>,
+        head_area: f64,
+        head_point: &Point3<f64>,
+        camera_centre: Option<&Point3<f64>>,
+    ) -> bool {
+        let scale = camera_centre.map_or(1.0, |c| {
+            ((hand_point - c).norm() / (head_point - c).norm()).powi(2)
+        });
+        let scaled = hand_area * scale;
+        scaled >= self.min_hand_to_head_area * head_area
+            && scaled <= self.max_hand_to_head_area * head_area
+    }
+}
+
+/// As [`assign_head_and_hands_3d`] with every condition of a [`PersonPrior`]: hands
+/// within reach of the head and not far behind it ([`PersonPrior::hand_reach_ok`]), the
+/// head within its height range, each hand's size relative to the head's
+/// ([`PersonPrior::hand_size_ok`], seen from the rig's left camera; without a rig the
+/// areas are compared as they are and the depth test is skipped).
+/// Of the admissible triples the one of largest total area (ties: the lowest indices).
 pub fn assign_head_and_hands_with(
     candidates: &[BlobObservation],
     points: &[Point3<f64>],
+    rig: Option<&StereoRig>,
     prior: &PersonPrior,
 ) -> Option<[usize; 3]> {
-    let max_reach_m = prior.max_reach_m;
+    assign_filtered(candidates, points, rig, prior, |_, _| true)
+}
+
+/// [`assign_head_and_hands_with`] where `allowed(k, head)` also has to hold for
+/// candidate `k` as the head (`true`) or as a hand (`false`).
+fn assign_filtered(
+    candidates: &[BlobObservation],
+    points: &[Point3<f64>],
+    rig: Option<&StereoRig>,
+    prior: &PersonPrior,
+    allowed: impl Fn(usize, bool) -> bool,
+) -> Option<[usize; 3]> {
     let n = candidates.len();
     if n < 3 || points.len() != n {
         return None;
     }
+    let centre = rig.map(|r| r.left().centre());
     let mut best: Option<(f64, [usize; 3])> = None;
     for h in 0..n {
+        if !allowed(h, true) {
+            continue;
+        }
+        if let Some((lo, hi)) = prior.head_height_m {
+            if !(lo..=hi).contains(&points[h].z) {
+                continue;
+            }
+        }
+        let ch = &candidates[h];
+        let hand_ok = |k: usize| {
+            allowed(k, false)
+                && prior.hand_reach_ok(&points[k], &points[h], rig)
+                && prior.hand_size_ok(
+                    candidates[k].area,
+                    &points[k],
+                    ch.area,
+                    &points[h],
+                    centre.as_ref(),
+                )
+        };
         for a in 0..n {
+            if a == h || !hand_ok(a) {
+                continue;
+            }
             for b in a + 1..n {
-                if a == h || b == h {
+                if b == h || !hand_ok(b) {
                     continue;
                 }
-                let (ch, ca, cb) = (&candidates[h], &candidates[a], &candidates[b]);
-                let reach = |k: usize| (points[k] - points[h]).norm() <= max_reach_m;
-                if !(reach(a) && reach(b) && 2.0 * ch.area >= ca.area.max(cb.area)) {
-                    continue;
-                }
-                if ca.area.min(cb.area) < prior.min_hand_to_head_area * ch.area {
-                    continue;
-                }
-                if let Some((lo, hi)) = prior.head_height_m {
-                    if !(lo..=hi).contains(&points[h].z) {
-                        continue;
-                    }
-                }
+                let (ca, cb) = (&candidates[a], &candidates[b]);
                 let score = ch.area + ca.area + cb.area;
                 if best.is_none_or(|(s, _)| score > s) {
                     let (left, right) = if ca.centroid.x >= cb.centroid.x {
@@ -1268,10 +1383,25 @@ pub struct StereoBlobParams {
     /// Also match and triangulate tracks that are predicted or merged in this frame, as
     /// the paper propagates them (default `true`); `false`: measured tracks only.
     pub use_predicted: bool,
+    /// … a predicted track (no detection at all) for at most this many frames in a row
+    /// (default 3, 0.12 s at 25 Hz): the constant-velocity prediction of a hand that
+    /// swung behind the body drifts off by the hand's speed every frame (up to 15 cm at
+    /// 25 Hz). Merged tracks stay usable: the merged blob bounds them.
+    pub max_predicted_frames: usize,
     /// A body part whose two tracks are both lost is re-acquired by the unassigned
     /// stereo pair nearest to its last 3-D position within this distance (m). Default
     /// 0.25 m.
     pub reacquire_gate_m: f64,
+    /// A part's triangulated position may move at most this far (m) per frame from its
+    /// last accepted position; a pair beyond it gives no position this frame (the
+    /// paper's `c_i = 0`). Default 0.35 m: a hand at 3 m/s moves 0.12 m per frame at
+    /// 25 Hz, and one pixel of disparity is about 0.2 m of depth at 2.4 m with an 11 cm
+    /// baseline and f = 270 px.
+    pub max_jump_m: f64,
+    /// A part whose tracks give no accepted position for this many frames in a row is
+    /// released and re-acquired like a lost one (default 4, 0.16 s at 25 Hz): its
+    /// tracks have most likely followed a distractor.
+    pub release_after_frames: usize,
     /// What a triple of blobs must satisfy at (re-)initialisation to be taken for the
     /// head and hands ([`assign_head_and_hands_with`]).
     pub person: PersonPrior,
@@ -1284,7 +1414,10 @@ impl Default for StereoBlobParams {
             tracker: TrackerParams::default(),
             stereo: StereoMatchParams::default(),
             use_predicted: true,
+            max_predicted_frames: 3,
             reacquire_gate_m: 0.25,
+            max_jump_m: 0.35,
+            release_after_frames: 4,
             person: PersonPrior::default(),
         }
     }
@@ -1302,6 +1435,20 @@ impl StereoBlobParams {
                 reason: "must be finite and non-negative",
             });
         }
+        if !(self.max_jump_m.is_finite() && self.max_jump_m > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "max_jump_m",
+                value: self.max_jump_m,
+                reason: "must be finite and positive",
+            });
+        }
+        if self.release_after_frames == 0 {
+            return Err(Error::InvalidParameter {
+                name: "release_after_frames",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
         let p = &self.person;
         if !(p.max_reach_m.is_finite() && p.max_reach_m > 0.0) {
             return Err(Error::InvalidParameter {
@@ -1315,6 +1462,13 @@ impl StereoBlobParams {
                 name: "person.min_hand_to_head_area",
                 value: p.min_hand_to_head_area,
                 reason: "must be finite and non-negative",
+            });
+        }
+        if !(p.max_hand_to_head_area >= p.min_hand_to_head_area) {
+            return Err(Error::InvalidParameter {
+                name: "person.max_hand_to_head_area",
+                value: p.max_hand_to_head_area,
+                reason: "must be at least min_hand_to_head_area",
             });
         }
         if let Some((lo, hi)) = p.head_height_m {
@@ -1343,14 +1497,112 @@ pub struct StereoPair {
     pub right: BlobObservation,
     /// Triangulated world point (m).
     pub point: Point3<f64>,
+    /// Whether either track is predicted or merged in this frame (its centroid comes
+    /// from the motion model, so the disparity, and the depth, are unreliable).
+    pub predicted: bool,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
 struct RoleSlot {
     /// `(left id, right id)` of the tracks that carry this part.
     ids: Option<(u64, u64)>,
-    /// Last triangulated position (m).
+    /// Last accepted triangulated position (m).
     last_point: Option<Point3<f64>>,
+    /// Frames since the last accepted position.
+    missing: usize,
+}
+
+/// The left image's foreground mask, for the shirt check of (re-)acquisition.
+#[derive(Debug, Clone, Copy)]
+struct ShirtMask<'a> {
+    fg: &'a [u8],
+    width: usize,
+    height: usize,
+}
+
+impl ShirtMask<'_> {
+    /// The fraction of foreground pixels in the window next to a blob: for the head,
+    /// the box of the blob's width and 0.6 × its height right below its bounding box;
+    /// for a hand, the ring between its bounding box and the box grown by half its
+    /// larger side. 0 for a window outside the image.
+    fn fraction_next_to(&self, o: &BlobObservation, head: bool) -> f64 {
+        let (cx, cy, hw, hh) = (o.centroid.x, o.centroid.y, 0.5 * o.width, 0.5 * o.height);
+        let (x0, x1, y0, y1, hole) = if head {
+            (cx - hw, cx + hw, cy + hh, cy + hh + 1.2 * hh, None)
+        } else {
+            let g = hw.max(hh);
+            (
+                cx - hw - g,
+                cx + hw + g,
+                cy - hh - g,
+                cy + hh + g,
+                Some((cx - hw, cx + hw, cy - hh, cy + hh)),
+            )
+        };
+        let clamp_x = |v: f64| v.round().clamp(0.0, self.width as f64 - 1.0) as usize;
+        let clamp_y = |v: f64| v.round().clamp(0.0, self.height as f64 - 1.0) as usize;
+        if self.width == 0 || self.height == 0 || x1 < 0.0 || y1 < 0.0 {
+            return 0.0;
+        }
+        let (mut n, mut on) = (0usize, 0usize);
+        for y in clamp_y(y0)..=clamp_y(y1) {
+            let row = self
+                .fg
+                .get(y * self.width..(y + 1) * self.width)
+                .unwrap_or(&[]);
+            for x in clamp_x(x0)..=clamp_x(x1) {
+                let inside = hole.is_some_and(|(a, b, c, d)| {
+                    (a..=b).contains(&(x as f64)) && (c..=d).contains(&(y as f64))
+                });
+                if inside {
+                    continue;
+                }
+                n += 1;
+                on += usize::from(row.get(x).is_some_and(|&v| v != 0));
+            }
+        }
+        if n == 0 {
+            0.0
+        } else {
+            on as f64 / n as f64
+        }
+    }
+}
+
+/// Whether `point` fits the person prior for part `i` (0, 1: hands, 2: head): a hand
+/// within reach of the head (when the head is known), the head within its height range.
+fn in_person_prior(
+    params: &StereoBlobParams,
+    rig: &StereoRig,
+    i: usize,
+    point: &Point3<f64>,
+    head: Option<Point3<f64>>,
+) -> bool {
+    let person = &params.person;
+    if i == 2 {
+        person
+            .head_height_m
+            .is_none_or(|(lo, hi)| (lo..=hi).contains(&point.z))
+    } else {
+        head.is_none_or(|h| person.hand_reach_ok(point, &h, Some(rig)))
+    }
+}
+
+/// Whether a pair that carries part `i`'s tracks may give its position this frame: it
+/// fits the person prior and lies within the jump gate of the last accepted position
+/// (`max_jump_m` per frame since then).
+fn plausible(
+    params: &StereoBlobParams,
+    rig: &StereoRig,
+    i: usize,
+    slot: &RoleSlot,
+    point: &Point3<f64>,
+    head: Option<Point3<f64>>,
+) -> bool {
+    let jump_ok = slot
+        .last_point
+        .is_none_or(|last| (point - last).norm() <= params.max_jump_m * (1 + slot.missing) as f64);
+    jump_ok && in_person_prior(params, rig, i, point, head)
 }
 
 /// The whole skin-blob stage of the paper for a calibrated stereo pair: per frame, the
@@ -1359,12 +1611,17 @@ struct RoleSlot {
 ///
 /// Per frame: blobs of each mask → one [`BlobTracker`] per camera → [`match_stereo`]
 /// on the tracks' observations → [`triangulate`] each pair. Identity: at the first frame
-/// with at least three stereo pairs, [`assign_head_and_hands`] on their left
-/// observations; afterwards a part keeps the pair with both of its track ids, else a pair
-/// with one of them (the other view's track was re-created); when both of its tracks are
-/// gone it is vacant and re-acquired by the nearest unassigned pair within
-/// [`StereoBlobParams::reacquire_gate_m`] of its last position, and when all three are
-/// vacant the initialisation runs again.
+/// with a triple of stereo pairs that fits the [`PersonPrior`],
+/// [`assign_head_and_hands_with`]; afterwards a part keeps the pair with both of its
+/// track ids, else a pair with one of them (the other view's track was re-created),
+/// provided the pair passes the part's gates: within
+/// [`StereoBlobParams::max_jump_m`] per frame of its last accepted position, a hand
+/// within reach of the head, the head within its height range. A part without such a
+/// pair gives `None`. When both of its tracks are gone, or after
+/// [`StereoBlobParams::release_after_frames`] frames without a position, it is vacant
+/// and re-acquired by the nearest unassigned pair that fits the person prior within
+/// [`StereoBlobParams::reacquire_gate_m`] of its last position (widened by the jump gate
+/// per frame missed); when all three are vacant the initialisation runs again.
 #[derive(Debug, Clone)]
 pub struct StereoBlobTracker {
     rig: StereoRig,
@@ -1377,6 +1634,8 @@ pub struct StereoBlobTracker {
     obs_right: Vec<BlobObservation>,
     ids_left: Vec<u64>,
     ids_right: Vec<u64>,
+    pred_left: Vec<bool>,
+    pred_right: Vec<bool>,
     pairs: Vec<StereoPair>,
     roles: [RoleSlot; 3],
     positions: [Option<Point3<f64>>; 3],
@@ -1397,6 +1656,8 @@ impl StereoBlobTracker {
             obs_right: Vec::new(),
             ids_left: Vec::new(),
             ids_right: Vec::new(),
+            pred_left: Vec::new(),
+            pred_right: Vec::new(),
             pairs: Vec::new(),
             roles: [RoleSlot::default(); 3],
             positions: [None; 3],
@@ -1404,7 +1665,8 @@ impl StereoBlobTracker {
     }
 
     /// One frame from the two skin masks (row-major, nonzero = skin) of the cameras'
-    /// size `width × height`.
+    /// size `width × height`, without a foreground mask (no shirt check, see
+    /// [`StereoBlobTracker::update_with_foreground`]).
     ///
     /// Errors: a size that is not the camera's ([`Error::ImageSizeMismatch`]) and those
     /// of [`BlobExtractor::extract`].
@@ -1412,6 +1674,25 @@ impl StereoBlobTracker {
         &mut self,
         left_mask: &[u8],
         right_mask: &[u8],
+        width: usize,
+        height: usize,
+    ) -> Result<[Option<Point3<f64>>; 3]> {
+        self.update_with_foreground(left_mask, right_mask, None, width, height)
+    }
+
+    /// As [`StereoBlobTracker::update_masks`], with the left image's foreground (shirt)
+    /// mask (row-major, nonzero = foreground, same size): a blob is then taken for the
+    /// head or a hand at (re-)acquisition only if shirt pixels are next to it — below
+    /// the head (the neck and shoulders), around a hand (the sleeve) — which rejects
+    /// skin-coloured objects of the room ([`PersonPrior::min_shirt_fraction`]).
+    ///
+    /// Errors: as [`StereoBlobTracker::update_masks`]; a foreground mask of another
+    /// size ([`Error::ImageSizeMismatch`]).
+    pub fn update_with_foreground(
+        &mut self,
+        left_mask: &[u8],
+        right_mask: &[u8],
+        left_foreground: Option<&[u8]>,
         width: usize,
         height: usize,
     ) -> Result<[Option<Point3<f64>>; 3]> {
@@ -1428,13 +1709,22 @@ impl StereoBlobTracker {
                 });
             }
         }
+        if let Some(fg) = left_foreground {
+            if fg.len() != width * height {
+                return Err(Error::ImageSizeMismatch {
+                    what: "left foreground mask vs left camera",
+                    expected: (width, height),
+                    got: (fg.len(), 1),
+                });
+            }
+        }
         let bp = self.params.blob;
         // Extract both first so that a bad mask leaves the trackers untouched.
         self.extract_left.extract(left_mask, width, height, &bp)?;
         self.extract_right.extract(right_mask, width, height, &bp)?;
         self.track_left.update(self.extract_left.blobs())?;
         self.track_right.update(self.extract_right.blobs())?;
-        self.after_tracking()
+        self.after_tracking(left_foreground.map(|fg| ShirtMask { fg, width, height }))
     }
 
     /// One frame from already extracted blobs of each view.
@@ -1459,24 +1749,33 @@ impl StereoBlobTracker {
         }
         self.track_left.update(left)?;
         self.track_right.update(right)?;
-        self.after_tracking()
+        self.after_tracking(None)
     }
 
     /// Stereo matching, triangulation and identity after both trackers have advanced.
-    fn after_tracking(&mut self) -> Result<[Option<Point3<f64>>; 3]> {
-        let use_predicted = self.params.use_predicted;
-        let usable = |t: &&Track| use_predicted || t.state == TrackState::Measured;
+    fn after_tracking(&mut self, shirt: Option<ShirtMask<'_>>) -> Result<[Option<Point3<f64>>; 3]> {
+        let (use_predicted, max_predicted) =
+            (self.params.use_predicted, self.params.max_predicted_frames);
+        let usable = |t: &&Track| match t.state {
+            TrackState::Measured => true,
+            TrackState::Merged => use_predicted,
+            TrackState::Predicted => use_predicted && t.missed <= max_predicted,
+        };
         self.obs_left.clear();
         self.ids_left.clear();
+        self.pred_left.clear();
         for t in self.track_left.tracks().iter().filter(usable) {
             self.obs_left.push(t.observation());
             self.ids_left.push(t.id);
+            self.pred_left.push(t.is_predicted());
         }
         self.obs_right.clear();
         self.ids_right.clear();
+        self.pred_right.clear();
         for t in self.track_right.tracks().iter().filter(usable) {
             self.obs_right.push(t.observation());
             self.ids_right.push(t.id);
+            self.pred_right.push(t.is_predicted());
         }
         let matches = match_stereo(
             &self.obs_left,
@@ -1487,6 +1786,8 @@ impl StereoBlobTracker {
         self.pairs.clear();
         for (a, b) in matches {
             let (l, r) = (self.obs_left[a], self.obs_right[b]);
+            let predicted = self.pred_left.get(a).copied().unwrap_or(true)
+                || self.pred_right.get(b).copied().unwrap_or(true);
             // The gate of `stereo_cost` triangulated this pair already.
             if let Ok(point) = triangulate(&self.rig, &l.centroid, &r.centroid) {
                 self.pairs.push(StereoPair {
@@ -1495,40 +1796,59 @@ impl StereoBlobTracker {
                     left: l,
                     right: r,
                     point,
+                    predicted,
                 });
             }
         }
-        self.assign_roles();
+        self.assign_roles(shirt);
         Ok(self.positions)
     }
 
-    fn assign_roles(&mut self) {
+    fn assign_roles(&mut self, shirt: Option<ShirtMask<'_>>) {
         let pairs = &self.pairs;
+        let min_shirt = self.params.person.min_shirt_fraction;
+        let shirt_ok = |i: usize, o: &BlobObservation| {
+            shirt.is_none_or(|m| m.fraction_next_to(o, i == 2) >= min_shirt)
+        };
+        let params = &self.params;
         let mut taken = vec![false; pairs.len()];
         let mut found: [Option<usize>; 3] = [None; 3];
-        // Both ids, then either id.
-        for exact in [true, false] {
-            for (slot, f) in self.roles.iter().zip(found.iter_mut()) {
-                let (Some((l_id, r_id)), None) = (slot.ids, *f) else {
-                    continue;
-                };
-                *f = pairs.iter().enumerate().position(|(k, p)| {
+        // The head first: the hands' reach gate needs its position.
+        const ORDER: [usize; 3] = [2, 0, 1];
+        for &i in &ORDER {
+            let slot = &self.roles[i];
+            let Some((l_id, r_id)) = slot.ids else {
+                continue;
+            };
+            let head = found[2]
+                .map(|k| pairs[k].point)
+                .or(self.roles[2].last_point);
+            // Both ids, then either id; the pair must pass the part's gates.
+            for exact in [true, false] {
+                if found[i].is_some() {
+                    break;
+                }
+                found[i] = pairs.iter().enumerate().position(|(k, p)| {
                     !taken[k]
                         && if exact {
                             p.left_id == l_id && p.right_id == r_id
                         } else {
                             p.left_id == l_id || p.right_id == r_id
                         }
+                        && plausible(params, &self.rig, i, slot, &p.point, head)
                 });
-                if let Some(k) = *f {
-                    taken[k] = true;
-                }
+            }
+            if let Some(k) = found[i] {
+                taken[k] = true;
             }
         }
-        // Parts whose tracks are both gone become vacant.
+        // Parts whose tracks are both gone, or that failed their gates too long, become
+        // vacant.
         for (slot, f) in self.roles.iter_mut().zip(&found) {
             if let (Some((l_id, r_id)), None) = (slot.ids, f) {
-                if self.track_left.track(l_id).is_none() && self.track_right.track(r_id).is_none() {
+                let gone =
+                    self.track_left.track(l_id).is_none() && self.track_right.track(r_id).is_none();
+                if gone || slot.missing + 1 >= params.release_after_frames {
                     slot.ids = None;
                 }
             }
@@ -1538,30 +1858,56 @@ impl StereoBlobTracker {
             let free: Vec<usize> = (0..pairs.len()).filter(|&k| !taken[k]).collect();
             let cands: Vec<BlobObservation> = free.iter().map(|&k| pairs[k].left).collect();
             let points: Vec<Point3<f64>> = free.iter().map(|&k| pairs[k].point).collect();
-            if let Some(parts) = assign_head_and_hands_with(&cands, &points, &self.params.person) {
+            let allowed = |c: usize, head: bool| {
+                cands
+                    .get(c)
+                    .is_some_and(|o| shirt_ok(if head { 2 } else { 0 }, o))
+            };
+            if let Some(parts) =
+                assign_filtered(&cands, &points, Some(&self.rig), &params.person, allowed)
+            {
                 for (f, &c) in found.iter_mut().zip(&parts) {
                     *f = Some(free[c]);
                     taken[free[c]] = true;
                 }
             }
         } else {
-            // Vacant parts: the nearest unassigned pair to the last position, in gate.
-            for (slot, f) in self.roles.iter().zip(found.iter_mut()) {
+            // Vacant parts: the nearest unassigned pair to the last position within the
+            // re-acquisition gate (widened by the jump gate per frame missed) that fits
+            // the person prior.
+            let head_blob = found[2].map(|k| (pairs[k].left.area, pairs[k].point));
+            let centre = self.rig.left().centre();
+            for &i in &ORDER {
+                let slot = &self.roles[i];
                 let (None, Some(last)) = (slot.ids, slot.last_point) else {
                     continue;
                 };
+                let head = found[2]
+                    .map(|k| pairs[k].point)
+                    .or(self.roles[2].last_point);
+                let gate = (params.reacquire_gate_m + params.max_jump_m * slot.missing as f64)
+                    .min(params.person.max_reach_m);
                 let mut best: Option<(f64, usize)> = None;
                 for (k, p) in pairs.iter().enumerate() {
                     let d = (p.point - last).norm();
+                    let big_enough = i == 2
+                        || head_blob.is_none_or(|(a, hp)| {
+                            params
+                                .person
+                                .hand_size_ok(p.left.area, &p.point, a, &hp, Some(&centre))
+                        });
                     if !taken[k]
-                        && d <= self.params.reacquire_gate_m
+                        && d <= gate
+                        && big_enough
+                        && shirt_ok(i, &p.left)
+                        && in_person_prior(params, &self.rig, i, &p.point, head)
                         && best.is_none_or(|(bd, _)| d < bd)
                     {
                         best = Some((d, k));
                     }
                 }
                 if let Some((_, k)) = best {
-                    *f = Some(k);
+                    found[i] = Some(k);
                     taken[k] = true;
                 }
             }
@@ -1572,12 +1918,30 @@ impl StereoBlobTracker {
             .zip(self.positions.iter_mut())
             .zip(&found)
         {
-            *pos = f.map(|k| {
-                let p = &pairs[k];
-                slot.ids = Some((p.left_id, p.right_id));
-                slot.last_point = Some(p.point);
-                p.point
-            });
+            *pos = match f {
+                Some(k) => {
+                    let p = &pairs[*k];
+                    // A predicted or merged pair keeps the depth of the part's last
+                    // position along the left camera's ray through its centroid.
+                    let point = match (p.predicted, slot.last_point) {
+                        (true, Some(last)) => self
+                            .rig
+                            .left()
+                            .ray(p.left.centroid)
+                            .ok()
+                            .map_or(p.point, |(o, dir)| o + dir.into_inner() * (last - o).norm()),
+                        _ => p.point,
+                    };
+                    slot.ids = Some((p.left_id, p.right_id));
+                    slot.last_point = Some(point);
+                    slot.missing = 0;
+                    Some(point)
+                }
+                None => {
+                    slot.missing += 1;
+                    None
+                }
+            };
         }
     }
 

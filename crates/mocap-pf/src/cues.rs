@@ -133,6 +133,38 @@ pub fn distance_sum(model: &[Point3<f64>; 3], observed: &[Option<Point3<f64>>; 3
         .sum()
 }
 
+/// As [`distance_sum`] with each difference split along and across the viewing ray from
+/// `origin` (the stereo head) through the observed `c_i`: `|Δ_⊥|² + (w · Δ_∥)²`.
+/// `w = 1` is the paper's `d_i`; `w < 1` trusts the triangulated depth less than the
+/// image position, as stereo triangulation deserves: at a range `r` with baseline `b`
+/// the depth is `r / b` times less certain than the lateral position (about 20× at
+/// 2.4 m with 11 cm).
+pub fn distance_sum_along_rays(
+    model: &[Point3<f64>; 3],
+    observed: &[Option<Point3<f64>>; 3],
+    origin: &Point3<f64>,
+    depth_weight: f64,
+) -> f64 {
+    let w2 = depth_weight * depth_weight;
+    model
+        .iter()
+        .zip(observed)
+        .map(|(f, c)| {
+            c.map_or(0.0, |c| {
+                let d = f - c;
+                let total = d.norm_squared();
+                match (c - origin).try_normalize(1e-9) {
+                    Some(ray) => {
+                        let along = d.dot(&ray);
+                        total - along * along + w2 * along * along
+                    }
+                    None => total,
+                }
+            })
+        })
+        .sum()
+}
+
 /// The widths of the cues (§II-A–C, §III-D).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CueParams {
@@ -144,6 +176,9 @@ pub struct CueParams {
     pub sigma_d: f64,
     /// The edge cue's form.
     pub edge_form: EdgeForm,
+    /// Weight of the distance along the viewing ray in `d_i`
+    /// ([`distance_sum_along_rays`]); 1 is the paper's isotropic `d_i`.
+    pub depth_weight: f64,
 }
 
 impl CueParams {
@@ -156,6 +191,7 @@ impl CueParams {
             ("sigma_g", self.sigma_g),
             ("sigma_r", self.sigma_r),
             ("sigma_d", self.sigma_d),
+            ("depth_weight", self.depth_weight),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::InvalidParameter {

@@ -26,12 +26,12 @@
 //! the filter never initialised).
 
 use crate::blobs::{StereoBlobParams, StereoBlobTracker};
-use crate::cues::MapRef;
+use crate::cues::{CueParams, MapRef};
 use crate::error::{Error, Result};
 use crate::filter::{
     CueSet, FilterParams, NoiseParams, Observation, ParticleFilter, Prior, ViewObservation,
 };
-use crate::image::{Pipeline, PipelineParams, RgbImage, StageTimings};
+use crate::image::{FloatImage, GrayImage, Pipeline, PipelineParams, RgbImage, StageTimings};
 use crate::model::{CameraView, UpperBody};
 use crate::motion::{recorded_motion, scripted_motion, Placement, RecordedMotion, ScriptedMotion};
 use crate::sim::{RoomParams, SimParams, Simulator};
@@ -40,8 +40,14 @@ use oac_core::rng::{item_rng, item_seed};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
-/// Base seed of the sequences (sequence `k` uses `item_seed(SEED, k)`).
+/// Base seed of the test sequences (sequence `k` uses `item_seed(SEED, k)`).
 pub const SEED: u64 = 20_070_410;
+
+/// Base seed of the training sequences on which the filter's settings were chosen
+/// (`examples/tune.rs`): other scripted motions, rooms, sensor noise and filter draws
+/// than the test sequences'. Only the scripted sequences are used for training; the
+/// recorded clips are test data only.
+pub const TRAIN_SEED: u64 = 0x7EA1_2007;
 
 /// What drives a sequence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -146,18 +152,33 @@ impl EvalConfig {
             frames: if quick { 40 } else { 100 },
             filter: FilterParams {
                 particles: if quick { 500 } else { 1000 },
-                cues: Default::default(),
+                // Chosen on the training sequences (`examples/tune.rs`, TRAIN_SEED):
+                // σ_g, σ_d, the joint and base noise, k_v, ω and the entity gate; the
+                // depth weight stayed at the paper's 1.
+                cues: CueParams {
+                    sigma_g: 0.14,
+                    sigma_d: 0.035,
+                    ..CueParams::default()
+                },
                 cue_set: CueSet::PAPER,
                 edge_spacing_px: 3.0,
                 region_spacing_px: 4.0,
-                velocity_factor: 0.5,
-                noise: NoiseParams::default(),
+                velocity_factor: 0.0,
+                noise: NoiseParams {
+                    base_translation_m: 0.01,
+                    base_rotation_rad: 0.03,
+                    joint_rad: 0.12,
+                    omega: 3.0,
+                    ..NoiseParams::default()
+                },
                 prior: Prior {
                     base_centre: Point3::new(2.4, 0.0, 0.93),
                     base_half_extent: [0.3, 0.3, 0.05],
                     yaw_rad: std::f64::consts::PI,
                     yaw_half_range_rad: 0.35,
                 },
+                entity_gate_m: Some(0.4),
+                gate_release_frames: 8,
             },
             sim: SimParams::default(),
             lost_threshold_m: 0.15,
@@ -232,6 +253,8 @@ pub struct SequenceResult {
     pub observed: Vec<[bool; 3]>,
     /// Per frame: the distance of each observed `c_i` from the true `f_i(s)` (m).
     pub blob_errors_m: Vec<[Option<f64>; 3]>,
+    /// Per frame: the estimate (the weighted mean configuration).
+    pub estimates: Vec<Vec<f64>>,
     /// Frames to initialise (`None`: never).
     pub init_frames: Option<usize>,
     /// Lost frames after initialisation.
@@ -244,17 +267,23 @@ pub struct SequenceResult {
 
 impl SequenceResult {
     /// The frames the summaries use: after initialisation, or all.
-    fn summary_frames(&self) -> std::ops::Range<usize> {
+    pub fn summary_frames(&self) -> std::ops::Range<usize> {
         self.init_frames.unwrap_or(0).min(self.frames)..self.frames
+    }
+
+    /// Both hands' errors (m) of the summary frames ([`SequenceResult::summary_frames`]).
+    pub fn hand_errors(&self) -> Vec<f64> {
+        self.entity_errors_m
+            .get(self.summary_frames())
+            .unwrap_or(&[])
+            .iter()
+            .flat_map(|f| [f[0], f[1]])
+            .collect()
     }
 
     /// Mean, median and 95th percentile of the hand errors (both hands; m).
     pub fn hand_error_summary(&self) -> (f64, f64, f64) {
-        let mut e: Vec<f64> = self.entity_errors_m[self.summary_frames()]
-            .iter()
-            .flat_map(|f| [f[0], f[1]])
-            .collect();
-        summary(&mut e)
+        summary(&mut self.hand_errors())
     }
 
     /// Median head error (m).
@@ -273,7 +302,9 @@ impl SequenceResult {
     }
 }
 
-fn summary(e: &mut [f64]) -> (f64, f64, f64) {
+/// Mean, median and 95th percentile of `e` (sorted in place); the `p`-quantile is the
+/// element at `round((n − 1) p)` of the sorted values. NaN for no values.
+pub fn summary(e: &mut [f64]) -> (f64, f64, f64) {
     if e.is_empty() {
         return (f64::NAN, f64::NAN, f64::NAN);
     }
@@ -329,17 +360,55 @@ fn motion(
     }
 }
 
-/// Runs one sequence with the given filter settings.
+/// One frame of a prepared sequence: what the filter sees, and the truth.
+#[derive(Debug, Clone)]
+pub struct PreparedFrame {
+    /// The rendered configuration (the ground truth).
+    pub truth: Vec<f64>,
+    /// The spread gradient maps of the left and right images.
+    pub gradient: [FloatImage; 2],
+    /// The foreground (shirt) masks of the left and right images (255 = foreground),
+    /// for the region cue.
+    pub foreground: [GrayImage; 2],
+    /// `c_1, c_2, c_3` from the blob stage.
+    pub entities: [Option<Point3<f64>>; 3],
+    /// The left camera's image, if kept ([`prepare_sequence`]).
+    pub left_image: Option<RgbImage>,
+}
+
+/// A sequence rendered and run through the image pipeline and the blob stage once, so
+/// that several filters (settings, cue ablations, thread counts) can track the same
+/// observations.
+#[derive(Debug, Clone)]
+pub struct PreparedSequence {
+    /// Name.
+    pub name: &'static str,
+    /// The frames.
+    pub frames: Vec<PreparedFrame>,
+    /// The two cameras.
+    pub views: [CameraView; 2],
+    /// Image size `(width, height)`.
+    pub size: (usize, usize),
+    /// Where the person starts (the filter's prior is centred there).
+    pub placement: Placement,
+    /// Time of the image pipeline's stages and of the blob stage.
+    pub timings: Timings,
+    /// RMS landmark residual of the retargeting (recorded clips; m).
+    pub retarget_rms_m: Option<f64>,
+}
+
+/// Renders a sequence and runs the image pipeline (§IV) and the blob stage on every
+/// frame; `keep_images` keeps the left images (for overlays).
 ///
 /// # Errors
-/// Component errors.
-pub fn run_sequence(
+/// Component errors; [`Error::Empty`] for a sequence without frames.
+pub fn prepare_sequence(
     body: &UpperBody,
     spec: &SequenceSpec,
     config: &EvalConfig,
-    filter_params: &FilterParams,
     seed: u64,
-) -> Result<SequenceResult> {
+    keep_images: bool,
+) -> Result<PreparedSequence> {
     let (qs, retarget_rms_m) = motion(body, spec, config.frames, config.sim.rate_hz, seed)?;
     if qs.is_empty() {
         return Err(Error::Empty {
@@ -357,52 +426,112 @@ pub fn run_sequence(
         Pipeline::new(PipelineParams::default())?,
     ];
     let mut blobs = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default())?;
+    let (w, h) = (config.sim.width as usize, config.sim.height as usize);
+    let (mut left, mut right) = (RgbImage::default(), RgbImage::default());
+    let mut timings = Timings::default();
+    let mut frames = Vec::with_capacity(qs.len());
+    for (k, q) in qs.into_iter().enumerate() {
+        sim.render(&q, k as u64, &mut left, &mut right)?;
+        for (pipe, img) in pipes.iter_mut().zip([&left, &right]) {
+            pipe.process(img)?;
+            timings.pipeline.add(&pipe.timings());
+        }
+        let t = Instant::now();
+        let entities = blobs.update_with_foreground(
+            pipes[0].skin().as_slice(),
+            pipes[1].skin().as_slice(),
+            Some(pipes[0].foreground().as_slice()),
+            w,
+            h,
+        )?;
+        timings.blobs_s += t.elapsed().as_secs_f64();
+        timings.frames += 1;
+        frames.push(PreparedFrame {
+            truth: q,
+            gradient: [
+                pipes[0].gradient_map().clone(),
+                pipes[1].gradient_map().clone(),
+            ],
+            foreground: [pipes[0].foreground().clone(), pipes[1].foreground().clone()],
+            entities,
+            left_image: keep_images.then(|| left.clone()),
+        });
+    }
+    Ok(PreparedSequence {
+        name: spec.name,
+        frames,
+        views,
+        size: (w, h),
+        placement: spec.placement,
+        timings,
+        retarget_rms_m,
+    })
+}
+
+/// Tracks a prepared sequence from an automatic initialisation with the given filter
+/// settings (the prior's base centre is moved to the sequence's placement) and scores
+/// it. The result's timings are the preparation's pipeline and blob times plus this
+/// run's filter time.
+///
+/// # Errors
+/// Component errors.
+pub fn track_prepared(
+    body: &UpperBody,
+    seq: &PreparedSequence,
+    config: &EvalConfig,
+    filter_params: &FilterParams,
+    seed: u64,
+) -> Result<SequenceResult> {
     let mut params = filter_params.clone();
     // The prior: around where the person is expected (the protocol's placement), as a
     // robot would look for a person in front of it; not the true first pose.
-    params.prior.base_centre =
-        Point3::new(spec.placement.pelvis[0], spec.placement.pelvis[1], 0.93);
+    params.prior.base_centre = Point3::new(seq.placement.pelvis[0], seq.placement.pelvis[1], 0.93);
     let mut filter = ParticleFilter::new(body.clone(), params, item_seed(seed, 3))?;
     filter.initialise();
     let arm: Vec<usize> = ARM_JOINTS
         .iter()
         .map(|j| body.model().dof_index(j))
         .collect::<std::result::Result<_, _>>()?;
-    let (w, h) = (config.sim.width as usize, config.sim.height as usize);
-    let (mut left, mut right) = (RgbImage::default(), RgbImage::default());
+    let (w, h) = seq.size;
     let mut ws = body.new_workspace();
-    let mut timings = Timings::default();
-    let (mut entity_errors_m, mut joint_errors_rad, mut observed) =
-        (Vec::new(), Vec::new(), Vec::new());
-    let mut blob_errors_m = Vec::new();
-    for (k, q) in qs.iter().enumerate() {
-        sim.render(q, k as u64, &mut left, &mut right)?;
-        for (pipe, img) in pipes.iter_mut().zip([&left, &right]) {
-            pipe.process(img)?;
-            timings.pipeline.add(&pipe.timings());
+    let mut timings = seq.timings;
+    timings.filter_s = 0.0;
+    let n = seq.frames.len();
+    let (mut entity_errors_m, mut joint_errors_rad, mut observed) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    let (mut blob_errors_m, mut estimates) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let region = filter_params.cue_set.region;
+    let mut fg: [Vec<f32>; 2] = Default::default();
+    for frame in &seq.frames {
+        if region {
+            for (out, mask) in fg.iter_mut().zip(&frame.foreground) {
+                out.clear();
+                out.extend(mask.as_slice().iter().map(|&v| f32::from(v) / 255.0));
+            }
         }
-        let t = Instant::now();
-        let c = blobs.update_masks(pipes[0].skin().as_slice(), pipes[1].skin().as_slice(), w, h)?;
-        timings.blobs_s += t.elapsed().as_secs_f64();
-        let v = [
-            ViewObservation {
-                view: &views[0],
-                gradient: MapRef::new(pipes[0].gradient_map().as_slice(), w, h)?,
-                foreground: None,
-            },
-            ViewObservation {
-                view: &views[1],
-                gradient: MapRef::new(pipes[1].gradient_map().as_slice(), w, h)?,
-                foreground: None,
-            },
-        ];
+        let mut v = Vec::with_capacity(2);
+        for (i, view) in seq.views.iter().enumerate() {
+            v.push(ViewObservation {
+                view,
+                gradient: MapRef::new(frame.gradient[i].as_slice(), w, h)?,
+                foreground: if region {
+                    Some(MapRef::new(&fg[i], w, h)?)
+                } else {
+                    None
+                },
+            });
+        }
+        let c = frame.entities;
         let t = Instant::now();
         let est = filter.step(&Observation {
             views: &v,
             entities: c,
         })?;
         timings.filter_s += t.elapsed().as_secs_f64();
-        timings.frames += 1;
+        let q = &frame.truth;
         body.pose(q, &mut ws)?;
         let truth = body.entities(&ws)?;
         body.pose(&est.mean, &mut ws)?;
@@ -412,29 +541,46 @@ pub fn run_sequence(
         joint_errors_rad.push(summary(&mut je).1);
         observed.push(c.map(|p| p.is_some()));
         blob_errors_m.push([0, 1, 2].map(|i| c[i].map(|p| (p - truth[i]).norm())));
+        estimates.push(est.mean);
     }
-    let frames = qs.len();
     let ok: Vec<bool> = entity_errors_m
         .iter()
         .map(|e| e.iter().all(|&v| v <= config.init_threshold_m))
         .collect();
-    let init_frames = (0..frames).find(|&k| k + 5 <= frames && ok[k..k + 5].iter().all(|&b| b));
+    let init_frames = (0..n).find(|&k| k + 5 <= n && ok[k..k + 5].iter().all(|&b| b));
     let frames_lost = entity_errors_m[init_frames.unwrap_or(0)..]
         .iter()
         .filter(|e| e[0].max(e[1]) > config.lost_threshold_m)
         .count();
     Ok(SequenceResult {
-        name: spec.name,
-        frames,
+        name: seq.name,
+        frames: n,
         entity_errors_m,
         joint_errors_rad,
         observed,
         blob_errors_m,
+        estimates,
         init_frames,
         frames_lost,
         timings,
-        retarget_rms_m,
+        retarget_rms_m: seq.retarget_rms_m,
     })
+}
+
+/// Runs one sequence with the given filter settings: [`prepare_sequence`] then
+/// [`track_prepared`].
+///
+/// # Errors
+/// Component errors.
+pub fn run_sequence(
+    body: &UpperBody,
+    spec: &SequenceSpec,
+    config: &EvalConfig,
+    filter_params: &FilterParams,
+    seed: u64,
+) -> Result<SequenceResult> {
+    let seq = prepare_sequence(body, spec, config, seed, false)?;
+    track_prepared(body, &seq, config, filter_params, seed)
 }
 
 /// Runs the protocol on every sequence.

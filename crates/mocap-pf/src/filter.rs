@@ -33,7 +33,9 @@
 //! the filter re-initialises from its prior instead of producing NaN, and the estimate
 //! says so ([`Estimate::reinitialised`]).
 
-use crate::cues::{distance_sum, edge_error, region_error, CueParams, EdgeForm, MapRef};
+use crate::cues::{
+    distance_sum, distance_sum_along_rays, edge_error, region_error, CueParams, EdgeForm, MapRef,
+};
 use crate::error::{Error, Result};
 use crate::model::{CameraView, ModelWorkspace, UpperBody};
 use nalgebra::Point3;
@@ -118,6 +120,15 @@ pub struct FilterParams {
     pub noise: NoiseParams,
     /// The initial distribution.
     pub prior: Prior,
+    /// Validation gate of the distance cue (m), `None` for none (the paper): an
+    /// observed `c_i` farther than this from the previous frame's estimated `f_i` is
+    /// treated as missing (`c_i = 0`) — a blob that jumped to a skin-coloured object of
+    /// the room or was triangulated from a wrong stereo match. After
+    /// [`FilterParams::gate_release_frames`] gated frames in a row the gate lets `c_i`
+    /// through again, so a filter that lost the part can be pulled back.
+    pub entity_gate_m: Option<f64>,
+    /// See [`FilterParams::entity_gate_m`].
+    pub gate_release_frames: usize,
 }
 
 impl FilterParams {
@@ -171,6 +182,15 @@ impl FilterParams {
                     name,
                     value: v,
                     reason: "must be finite and non-negative",
+                });
+            }
+        }
+        if let Some(g) = self.entity_gate_m {
+            if !(g.is_finite() && g > 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "entity_gate_m",
+                    value: g,
+                    reason: "must be finite and positive",
                 });
             }
         }
@@ -230,6 +250,8 @@ pub struct Estimate {
     pub noise_scale: f64,
     /// Whether the filter had to re-initialise (all weights zero).
     pub reinitialised: bool,
+    /// Which observed `c_i` the validation gate dropped ([`FilterParams::entity_gate_m`]).
+    pub gated: [bool; 3],
 }
 
 /// The particle filter (module docs).
@@ -257,6 +279,11 @@ pub struct ParticleFilter {
     frame: u64,
     noise_scale: f64,
     initialised: bool,
+    /// `f_i` of the previous estimate, for the validation gate.
+    last_entities: Option<[Point3<f64>; 3]>,
+    /// Consecutive gated frames per entity.
+    gated_frames: [usize; 3],
+    ws: ModelWorkspace,
 }
 
 impl ParticleFilter {
@@ -294,7 +321,6 @@ impl ParticleFilter {
         }
         let n = params.particles;
         Ok(Self {
-            body,
             seed,
             dof,
             sigma,
@@ -311,6 +337,10 @@ impl ParticleFilter {
             noise_scale: params.noise.max_scale,
             params,
             initialised: false,
+            last_entities: None,
+            gated_frames: [0; 3],
+            ws: body.new_workspace(),
+            body,
         })
     }
 
@@ -365,6 +395,8 @@ impl ParticleFilter {
         self.w.fill(1.0 / n as f64);
         self.noise_scale = self.params.noise.max_scale;
         self.initialised = true;
+        self.last_entities = None;
+        self.gated_frames = [0; 3];
     }
 
     /// Puts every particle at `q` (a known initial pose, at rest).
@@ -394,6 +426,8 @@ impl ParticleFilter {
         self.w.fill(1.0 / self.params.particles as f64);
         self.noise_scale = self.params.noise.min_scale;
         self.initialised = true;
+        self.last_entities = None;
+        self.gated_frames = [0; 3];
         Ok(())
     }
 
@@ -425,6 +459,27 @@ impl ParticleFilter {
                 }
             }
         }
+        let mut gated = [false; 3];
+        let mut entities = obs.entities;
+        if let (Some(gate), Some(last)) = (self.params.entity_gate_m, self.last_entities) {
+            for i in 0..3 {
+                match entities[i] {
+                    Some(c) if (c - last[i]).norm() > gate => {
+                        self.gated_frames[i] += 1;
+                        if self.gated_frames[i] <= self.params.gate_release_frames {
+                            entities[i] = None;
+                            gated[i] = true;
+                        }
+                    }
+                    Some(_) => self.gated_frames[i] = 0,
+                    None => {}
+                }
+            }
+        }
+        let obs = &Observation {
+            views: obs.views,
+            entities,
+        };
         if self.frame > 0 {
             self.resample();
         }
@@ -440,7 +495,12 @@ impl ParticleFilter {
                 self.w.fill(1.0 / self.params.particles as f64);
             }
         }
-        let estimate = self.estimate(scale, reinitialised);
+        let mut estimate = self.estimate(scale, reinitialised);
+        estimate.gated = gated;
+        self.last_entities = match self.body.pose(&estimate.mean, &mut self.ws) {
+            Ok(()) => self.body.entities(&self.ws).ok(),
+            Err(_) => None,
+        };
         let n = &self.params.noise;
         self.noise_scale = (n.omega * estimate.best_edge_error).clamp(n.min_scale, n.max_scale);
         self.frame += 1;
@@ -556,6 +616,7 @@ impl ParticleFilter {
             effective_sample_size: ess,
             noise_scale: scale,
             reinitialised,
+            gated: [false; 3],
         }
     }
 }
@@ -604,7 +665,18 @@ fn log_likelihood(
     }
     if cues.distance {
         match body.entities(ws) {
-            Ok(f) => ln += params.cues.ln_distance(distance_sum(&f, &obs.entities)),
+            Ok(f) => {
+                let d = match obs.views.first() {
+                    Some(v) if params.cues.depth_weight != 1.0 => distance_sum_along_rays(
+                        &f,
+                        &obs.entities,
+                        &v.view.centre(),
+                        params.cues.depth_weight,
+                    ),
+                    _ => distance_sum(&f, &obs.entities),
+                };
+                ln += params.cues.ln_distance(d)
+            }
             Err(_) => return (f64::NEG_INFINITY, 1.0),
         }
     }
@@ -636,6 +708,7 @@ impl Default for CueParams {
             sigma_r: 0.2,
             sigma_d: 0.05,
             edge_form: EdgeForm::Sad,
+            depth_weight: 1.0,
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod filter;
 pub mod image;
 pub mod model;
 pub mod motion;
+pub mod overlay;
 pub mod sim;
 
 pub use blobs::{

@@ -60,6 +60,7 @@ pub const ENTITY_POINTS: [&str; 3] = ["l_palm", "r_palm", "head"];
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraView {
     camera_from_world: Isometry3<f64>,
+    centre: Point3<f64>,
     fx: f64,
     fy: f64,
     cx: f64,
@@ -87,6 +88,7 @@ impl CameraView {
         let ((fx, fy), (cx, cy)) = (k.focal(), k.principal_point());
         Ok(Self {
             camera_from_world: camera.world_from_camera().inverse(),
+            centre: camera.centre(),
             fx,
             fy,
             cx,
@@ -95,6 +97,11 @@ impl CameraView {
             height: f64::from(camera.height()),
             z_min,
         })
+    }
+
+    /// The camera's centre (world, m).
+    pub fn centre(&self) -> Point3<f64> {
+        self.centre
     }
 
     /// Image size `(width, height)` in pixels.

@@ -2,7 +2,9 @@
 
 #![allow(clippy::unwrap_used)]
 
-use mocap_pf::cues::{distance_sum, edge_error, region_error, CueParams, EdgeForm, MapRef};
+use mocap_pf::cues::{
+    distance_sum, distance_sum_along_rays, edge_error, region_error, CueParams, EdgeForm, MapRef,
+};
 use mocap_pf::Error;
 use nalgebra::{Point2, Point3};
 
@@ -65,12 +67,23 @@ fn the_distance_cue_ignores_missing_entities() {
         Some(Point3::new(0.0, 0.0, 1.0)), // 1 m²
     ];
     assert!((distance_sum(&model, &observed) - 1.25).abs() < 1e-12);
+    // Along the rays from the origin: weight 1 is the same sum. Both differences lie
+    // on their rays (the hand's 0.5 m from (0, 0.3, 0.4) back to the origin, the
+    // head's 1 m along z), so weight 0.5 quarters them: 0.0625 + 0.25 m².
+    let origin = Point3::new(0.0, 0.0, 0.0);
+    assert!((distance_sum_along_rays(&model, &observed, &origin, 1.0) - 1.25).abs() < 1e-12);
+    assert!((distance_sum_along_rays(&model, &observed, &origin, 0.5) - 0.3125).abs() < 1e-12);
+    // A difference across the ray is not weighted: the hand 0.5 m across its ray
+    // (direction (0, 0.8, −0.6)) counts 0.25 m², the head 0.1² · 1 m².
+    let across = [Point3::new(0.0, 0.7, 0.1), model[1], model[2]];
+    assert!((distance_sum_along_rays(&across, &observed, &origin, 0.1) - 0.26).abs() < 1e-12);
     assert_eq!(distance_sum(&model, &[None; 3]), 0.0);
     let p = CueParams {
         sigma_g: 0.5,
         sigma_r: 0.5,
         sigma_d: 0.1,
         edge_form: EdgeForm::Sad,
+        depth_weight: 1.0,
     };
     p.check().unwrap();
     // ln p_d = −1.25 / (2 · 0.01), ln p_g = −0.5 / (2 · 0.25).
@@ -95,6 +108,7 @@ fn bad_maps_and_widths_are_errors() {
         sigma_r: 0.5,
         sigma_d: 0.1,
         edge_form: EdgeForm::Ssd,
+        depth_weight: 1.0,
     };
     p.sigma_d = 0.0;
     assert!(matches!(

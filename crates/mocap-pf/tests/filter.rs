@@ -87,6 +87,8 @@ fn params(particles: usize) -> FilterParams {
             yaw_rad: std::f64::consts::PI,
             yaw_half_range_rad: 0.3,
         },
+        entity_gate_m: None,
+        gate_release_frames: 0,
     }
 }
 
