@@ -983,7 +983,8 @@ pub struct PersonPrior {
     pub max_hand_to_head_area: f64,
     /// With a foreground mask ([`StereoBlobTracker::update_with_foreground`]): the
     /// smallest fraction of shirt pixels next to a blob for it to be taken for the head
-    /// (below it) or a hand (around it) at (re-)acquisition. Default 0.1.
+    /// (below it) or a hand (around it) at (re-)acquisition. Default 0.04: a hand
+    /// hanging beside the body shows only a little of its sleeve.
     pub min_shirt_fraction: f64,
     /// With the stereo geometry: a hand at most this far (m) behind the head along the
     /// head's viewing ray, plus the depth of one pixel of disparity at the head's range
@@ -1424,7 +1425,8 @@ impl Default for StereoBlobParams {
 }
 
 impl StereoBlobParams {
-    /// Checks the tracker and stereo settings and the re-acquisition gate (finite, ≥ 0).
+    /// Checks the tracker and stereo settings, the re-acquisition and jump gates, the
+    /// release count and the person prior.
     pub fn check(&self) -> Result<()> {
         self.tracker.check()?;
         self.stereo.check()?;
@@ -1462,6 +1464,20 @@ impl StereoBlobParams {
                 name: "person.min_hand_to_head_area",
                 value: p.min_hand_to_head_area,
                 reason: "must be finite and non-negative",
+            });
+        }
+        if !(p.min_shirt_fraction.is_finite() && (0.0..=1.0).contains(&p.min_shirt_fraction)) {
+            return Err(Error::InvalidParameter {
+                name: "person.min_shirt_fraction",
+                value: p.min_shirt_fraction,
+                reason: "must lie in [0, 1]",
+            });
+        }
+        if !(p.max_hand_behind_head_m >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "person.max_hand_behind_head_m",
+                value: p.max_hand_behind_head_m,
+                reason: "must be non-negative (infinity allowed)",
             });
         }
         if !(p.max_hand_to_head_area >= p.min_hand_to_head_area) {
@@ -1588,6 +1604,20 @@ fn in_person_prior(
     }
 }
 
+/// The position a pair gives a part: its triangulated point, or for a predicted or
+/// merged pair (unreliable disparity) the point on the left camera's ray through its
+/// left centroid at the range of the part's last accepted position.
+fn held_point(rig: &StereoRig, p: &StereoPair, last: Option<Point3<f64>>) -> Point3<f64> {
+    match (p.predicted, last) {
+        (true, Some(last)) => rig
+            .left()
+            .ray(p.left.centroid)
+            .ok()
+            .map_or(p.point, |(o, dir)| o + dir.into_inner() * (last - o).norm()),
+        _ => p.point,
+    }
+}
+
 /// Whether a pair that carries part `i`'s tracks may give its position this frame: it
 /// fits the person prior and lies within the jump gate of the last accepted position
 /// (`max_jump_m` per frame since then).
@@ -1711,10 +1741,10 @@ impl StereoBlobTracker {
         }
         if let Some(fg) = left_foreground {
             if fg.len() != width * height {
-                return Err(Error::ImageSizeMismatch {
-                    what: "left foreground mask vs left camera",
-                    expected: (width, height),
-                    got: (fg.len(), 1),
+                return Err(Error::DimensionMismatch {
+                    what: "left foreground mask (width × height pixels)",
+                    expected: width * height,
+                    got: fg.len(),
                 });
             }
         }
@@ -1820,10 +1850,12 @@ impl StereoBlobTracker {
             let Some((l_id, r_id)) = slot.ids else {
                 continue;
             };
+            let head_last = self.roles[2].last_point;
             let head = found[2]
-                .map(|k| pairs[k].point)
-                .or(self.roles[2].last_point);
-            // Both ids, then either id; the pair must pass the part's gates.
+                .map(|k| held_point(&self.rig, &pairs[k], head_last))
+                .or(head_last);
+            // Both ids, then either id; the pair must pass the part's gates (with the
+            // position it would give, see `held_point`).
             for exact in [true, false] {
                 if found[i].is_some() {
                     break;
@@ -1835,7 +1867,14 @@ impl StereoBlobTracker {
                         } else {
                             p.left_id == l_id || p.right_id == r_id
                         }
-                        && plausible(params, &self.rig, i, slot, &p.point, head)
+                        && plausible(
+                            params,
+                            &self.rig,
+                            i,
+                            slot,
+                            &held_point(&self.rig, p, slot.last_point),
+                            head,
+                        )
                 });
             }
             if let Some(k) = found[i] {
@@ -1923,15 +1962,7 @@ impl StereoBlobTracker {
                     let p = &pairs[*k];
                     // A predicted or merged pair keeps the depth of the part's last
                     // position along the left camera's ray through its centroid.
-                    let point = match (p.predicted, slot.last_point) {
-                        (true, Some(last)) => self
-                            .rig
-                            .left()
-                            .ray(p.left.centroid)
-                            .ok()
-                            .map_or(p.point, |(o, dir)| o + dir.into_inner() * (last - o).norm()),
-                        _ => p.point,
-                    };
+                    let point = held_point(&self.rig, p, slot.last_point);
                     slot.ids = Some((p.left_id, p.right_id));
                     slot.last_point = Some(point);
                     slot.missing = 0;

@@ -124,8 +124,9 @@ pub struct FilterParams {
     /// observed `c_i` farther than this from the previous frame's estimated `f_i` is
     /// treated as missing (`c_i = 0`) — a blob that jumped to a skin-coloured object of
     /// the room or was triangulated from a wrong stereo match. After
-    /// [`FilterParams::gate_release_frames`] gated frames in a row the gate lets `c_i`
-    /// through again, so a filter that lost the part can be pulled back.
+    /// [`FilterParams::gate_release_frames`] gated frames (frames with `c_i` missing do
+    /// not break the run) the gate lets `c_i` through again, so a filter that lost the
+    /// part can be pulled back; with 0 the gate never drops anything.
     pub entity_gate_m: Option<f64>,
     /// See [`FilterParams::entity_gate_m`].
     pub gate_release_frames: usize,

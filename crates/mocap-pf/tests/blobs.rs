@@ -6,9 +6,9 @@
 
 use approx::assert_relative_eq;
 use mocap_pf::blobs::{
-    assign_head_and_hands, match_stereo, triangulate, Blob, BlobExtractor, BlobObservation,
-    BlobParams, BlobTracker, BodyPart, StereoBlobParams, StereoBlobTracker, StereoMatchParams,
-    TrackState, TrackerParams,
+    assign_head_and_hands, assign_head_and_hands_with, match_stereo, triangulate, Blob,
+    BlobExtractor, BlobObservation, BlobParams, BlobTracker, BodyPart, PersonPrior,
+    StereoBlobParams, StereoBlobTracker, StereoMatchParams, TrackState, TrackerParams,
 };
 use mocap_pf::Error;
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector2};
@@ -801,4 +801,636 @@ fn a_skin_coloured_object_out_of_reach_is_not_taken_for_a_hand() {
         None
     );
     assert_eq!(assign_head_and_hands_3d(&cands, &points[..3], 1.0), None);
+}
+
+// ---------------------------------------------------------------------------------------
+// Jump gate, release and re-acquisition
+// ---------------------------------------------------------------------------------------
+
+/// The person of `scene(0)` standing still, without the distractor: `[left hand, right
+/// hand, head]`.
+fn still_person() -> Vec<(Point3<f64>, f64)> {
+    scene(0).into_iter().take(3).collect()
+}
+
+/// Discs `(cx, cy, r)` (px) of spheres in one camera, as [`render`] draws them.
+fn discs_in(cam: &Camera, spheres: &[(Point3<f64>, f64)]) -> Vec<(f64, f64, f64)> {
+    spheres
+        .iter()
+        .map(|(p, r)| {
+            let c = cam.project(p).unwrap();
+            let z = cam.camera_from_world(p).unwrap().z;
+            (c.x, c.y, cam.intrinsics().focal().0 * r / z)
+        })
+        .collect()
+}
+
+/// Masks of the still person where the right view sees the left hand's disc (same pixel
+/// radius) at the projection of `left_hand_seen_right` instead: the left view is
+/// unchanged, so the pair triangulates on the left camera's ray through the hand at the
+/// depth of `left_hand_seen_right` (when that point lies on the ray).
+fn masks_with_right_hand_at(
+    rig: &StereoRig,
+    left_hand_seen_right: &Point3<f64>,
+) -> (Vec<u8>, Vec<u8>) {
+    let s = still_person();
+    let l = render(rig.left(), &s, &[]);
+    let mut discs = discs_in(rig.right(), &s);
+    let c = rig.right().project(left_hand_seen_right).unwrap();
+    discs[0] = (c.x, c.y, discs[0].2);
+    (l, disc_mask(320, 240, &discs))
+}
+
+/// The point on the left camera's ray through `p` (left camera at the origin of the
+/// rectified rig) at camera depth `z`.
+fn along_ray_at_depth(p: &Point3<f64>, z: f64) -> Point3<f64> {
+    Point3::from(p.coords * (z / p.z))
+}
+
+#[test]
+fn a_tracked_hand_that_jumps_in_depth_gives_none_not_the_far_point() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    for _ in 0..5 {
+        st.update_masks(&l, &r, 320, 240).unwrap();
+    }
+    let ids = st.part_track_ids();
+    assert!(ids.iter().all(Option::is_some));
+    let before = st.positions()[0].unwrap();
+    assert!((before - s[0].0).norm() < 0.02);
+
+    // The right view's hand blob shifts by f b (1/0.85 - 1/1.3) = 33 · 0.407 = 13.4 px:
+    // the pair now triangulates at depth 0.85 m on the same left ray, 0.45 · 1.011 =
+    // 0.455 m nearer (|p| / z = 1.3139 / 1.3 for the hand at (0.15, 0.12, 1.3)) — more
+    // than max_jump_m = 0.35 m.
+    let near = along_ray_at_depth(&s[0].0, 0.85);
+    let (l, r_jump) = masks_with_right_hand_at(&rig, &near);
+    let out = st.update_masks(&l, &r_jump, 320, 240).unwrap();
+    assert_eq!(out[0], None, "the jumped hand is not reported");
+    assert!(out[1].is_some() && out[2].is_some());
+    // The pair with the hand's track ids is there and triangulates near the jumped
+    // point, and that point would pass the person prior: the jump gate rejected it.
+    let (l_id, r_id) = ids[0].unwrap();
+    let pair = st
+        .pairs()
+        .iter()
+        .find(|p| p.left_id == l_id && p.right_id == r_id)
+        .expect("the hand's tracks still make a pair");
+    assert!(
+        (pair.point - near).norm() < 0.03,
+        "{}",
+        (pair.point - near).norm()
+    );
+    assert!((pair.point - before).norm() > 0.35 + 0.05);
+    assert!(PersonPrior::default().hand_reach_ok(&pair.point, &out[2].unwrap(), Some(&rig)));
+    assert_eq!(
+        st.part_track_ids(),
+        ids,
+        "one frame does not release the part"
+    );
+
+    // Back in place: the same tracks give the hand again.
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    let p = out[0].expect("the hand is back");
+    assert!((p - s[0].0).norm() < 0.02, "{}", (p - s[0].0).norm());
+    assert_eq!(st.part_track_ids(), ids);
+}
+
+#[test]
+fn a_part_that_fails_its_jump_gate_too_long_is_released_and_reacquired() {
+    // A permissive person prior, so that only the jump gate rejects the far point.
+    let params = StereoBlobParams {
+        person: PersonPrior {
+            max_reach_m: 5.0,
+            max_hand_behind_head_m: f64::INFINITY,
+            ..PersonPrior::default()
+        },
+        ..StereoBlobParams::default()
+    };
+    assert_eq!((params.max_jump_m, params.release_after_frames), (0.35, 4));
+    let rig = rectified_rig();
+    let s = still_person();
+    let mut st = StereoBlobTracker::new(rig.clone(), params).unwrap();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    for _ in 0..5 {
+        st.update_masks(&l, &r, 320, 240).unwrap();
+    }
+    let ids = st.part_track_ids();
+    assert!(ids.iter().all(Option::is_some));
+
+    // The right view's hand blob moves by 33 (1/1.3 - 1/3) = 14.4 px (inside the
+    // tracker's 25 px gate, so the same track follows it): the pair triangulates at
+    // depth 3 m on the hand's left ray, 1.7 · 1.0107 = 1.72 m behind. The jump gate
+    // after k frames without a position is 0.35 (1 + k) = 0.35, 0.7, 1.05, 1.4 m for
+    // k = 0..3, all below 1.72 m; after the 4th such frame the part is released.
+    let far = along_ray_at_depth(&s[0].0, 3.0);
+    let (l, r_far) = masks_with_right_hand_at(&rig, &far);
+    for k in 0..4 {
+        let out = st.update_masks(&l, &r_far, 320, 240).unwrap();
+        assert_eq!(out[0], None, "frame {k} of the jump");
+        assert!(out[1].is_some() && out[2].is_some(), "frame {k}");
+        let (l_id, r_id) = ids[0].unwrap();
+        assert!(
+            st.pairs()
+                .iter()
+                .any(|p| p.left_id == l_id && p.right_id == r_id && (p.point - far).norm() < 0.15),
+            "frame {k}: the hand's own tracks triangulate at the far point"
+        );
+        let released = st.part_track_ids()[0].is_none();
+        assert_eq!(released, k == 3, "frame {k}");
+        assert_eq!(st.part_track_ids()[1..], ids[1..], "frame {k}");
+    }
+    // Back in place: the vacant part is re-acquired by the nearest pair to its last
+    // position, which is its old pair of tracks.
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    let p = out[0].expect("re-acquired");
+    assert!((p - s[0].0).norm() < 0.02, "{}", (p - s[0].0).norm());
+    assert_eq!(st.part_track_ids(), ids);
+}
+
+#[test]
+fn bad_jump_and_release_settings_are_rejected() {
+    let rig = rectified_rig();
+    for bad in [
+        StereoBlobParams {
+            max_jump_m: 0.0,
+            ..StereoBlobParams::default()
+        },
+        StereoBlobParams {
+            max_jump_m: f64::NAN,
+            ..StereoBlobParams::default()
+        },
+        StereoBlobParams {
+            release_after_frames: 0,
+            ..StereoBlobParams::default()
+        },
+        StereoBlobParams {
+            person: PersonPrior {
+                max_reach_m: -1.0,
+                ..PersonPrior::default()
+            },
+            ..StereoBlobParams::default()
+        },
+        StereoBlobParams {
+            person: PersonPrior {
+                min_hand_to_head_area: 0.5,
+                max_hand_to_head_area: 0.4,
+                ..PersonPrior::default()
+            },
+            ..StereoBlobParams::default()
+        },
+        StereoBlobParams {
+            person: PersonPrior {
+                head_height_m: Some((2.0, 1.0)),
+                ..PersonPrior::default()
+            },
+            ..StereoBlobParams::default()
+        },
+    ] {
+        assert!(matches!(
+            StereoBlobTracker::new(rig.clone(), bad).unwrap_err(),
+            Error::InvalidParameter { .. }
+        ));
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The person prior
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn hand_reach_with_the_rig_rejects_a_hand_far_behind_the_head() {
+    // The rectified rig: left camera at the origin looking along +z, f = 300 px,
+    // b = 0.11 m. A head on the optical axis at range 2.4 m; the slack of one pixel of
+    // disparity there is r² / (f b) = 5.76 / 33 = 0.174545 m (hand computation), so a
+    // hand may be up to 0.5 + 0.1745 = 0.6745 m behind the head.
+    let rig = rectified_rig();
+    let prior = PersonPrior::default();
+    assert_eq!(
+        (prior.max_reach_m, prior.max_hand_behind_head_m),
+        (1.05, 0.5)
+    );
+    let head = Point3::new(0.0, 0.0, 2.4);
+    let behind = |dz: f64| Point3::new(0.0, 0.3, 2.4 + dz);
+    // 0.9 m behind, 0.3 m below: |hand - head| = √(0.09 + 0.81) = 0.949 m < 1.05 m.
+    let far_behind = behind(0.9);
+    assert!((far_behind - head).norm() < prior.max_reach_m);
+    assert!(!prior.hand_reach_ok(&far_behind, &head, Some(&rig)));
+    assert!(prior.hand_reach_ok(&far_behind, &head, None));
+    // Either side of the 0.6745 m bound.
+    assert!(prior.hand_reach_ok(&behind(0.66), &head, Some(&rig)));
+    assert!(!prior.hand_reach_ok(&behind(0.69), &head, Some(&rig)));
+    // In front of the head is always fine; beyond the reach never.
+    assert!(prior.hand_reach_ok(&behind(-0.6), &head, Some(&rig)));
+    let lateral = Point3::new(1.1, 0.0, 2.4);
+    assert!(!prior.hand_reach_ok(&lateral, &head, None));
+    assert!(!prior.hand_reach_ok(&lateral, &head, Some(&rig)));
+}
+
+#[test]
+fn hand_size_is_depth_corrected_with_the_camera_centre() {
+    let prior = PersonPrior::default();
+    assert_eq!(
+        (prior.min_hand_to_head_area, prior.max_hand_to_head_area),
+        (0.08, 0.5)
+    );
+    let centre = Point3::origin();
+    let (head_area, head) = (1000.0, Point3::new(0.0, 0.0, 2.4));
+    // A face-sized skin object (a poster) 2.4 m behind the person looks small: 300 px
+    // is 0.3 of the head's area as seen, inside [0.08, 0.5]. At the head's range it
+    // would cover 300 · (|p| / 2.4)² with |p| = √(0.25 + 0.04 + 23.04) = 4.8301 m:
+    // 300 · 4.0502 = 1215 px, 1.215 of the head's area (hand computation) → rejected.
+    let poster = Point3::new(0.5, -0.2, 4.8);
+    assert!(prior.hand_size_ok(300.0, &poster, head_area, &head, None));
+    assert!(!prior.hand_size_ok(300.0, &poster, head_area, &head, Some(&centre)));
+    // A real hand a little in front of the head: |p| = √(0.09 + 0.09 + 4.84) = 2.2405
+    // m, 250 · (2.2405 / 2.4)² = 217.9 px = 0.218 of the head's → accepted either way.
+    let hand = Point3::new(0.3, 0.3, 2.2);
+    assert!(prior.hand_size_ok(250.0, &hand, head_area, &head, None));
+    assert!(prior.hand_size_ok(250.0, &hand, head_area, &head, Some(&centre)));
+    // A speck beside it: 50 · 0.8715 = 43.6 px = 0.044 < 0.08 → rejected.
+    assert!(!prior.hand_size_ok(50.0, &hand, head_area, &head, Some(&centre)));
+    // A large blob at the head's range: 600 px = 0.6 > 0.5 → rejected.
+    assert!(!prior.hand_size_ok(600.0, &head, head_area, &head, Some(&centre)));
+}
+
+/// 320 × 240 cameras, f = 300 px, at 1.4 m height 11 cm apart along the world y,
+/// looking along the world +x (camera x = −world y, camera y = −world z): the world is
+/// z up, so the head-height prior applies as it does in a room.
+fn z_up_rig() -> StereoRig {
+    let k = Intrinsics::new(300.0, 300.0, 160.0, 120.0).unwrap();
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    let cam = |y: f64| {
+        Camera::new(
+            k,
+            320,
+            240,
+            Isometry3::from_parts(
+                Translation3::new(0.0, y, 1.4),
+                UnitQuaternion::from_rotation_matrix(&r),
+            ),
+        )
+        .unwrap()
+    };
+    StereoRig::new(cam(0.055), cam(-0.055)).unwrap()
+}
+
+#[test]
+fn the_person_triple_beats_a_distractor_behind_the_person_with_the_rig() {
+    let rig = z_up_rig();
+    let prior = PersonPrior::default();
+    // The person 2.4 m in front (world x), the head at 1.65 m; their left hand on the
+    // image's right. A skin-coloured object 0.9 m farther from the cameras than the
+    // head that looks hand-sized (450 px, larger than either hand).
+    let cands = [
+        obs(160.0, 60.0, 1000.0), // 0: head
+        obs(205.0, 150.0, 250.0), // 1: left hand
+        obs(115.0, 150.0, 240.0), // 2: right hand
+        obs(150.0, 80.0, 450.0),  // 3: the object
+    ];
+    let points = [
+        Point3::new(2.4, 0.0, 1.65),
+        Point3::new(2.2, -0.3, 1.1),
+        Point3::new(2.3, 0.3, 1.15),
+        Point3::new(3.3, 0.2, 1.5),
+    ];
+    // Without the rig: the object is within reach of the head (|d| = √(0.81 + 0.04 +
+    // 0.0225) = 0.934 m < 1.05 m) and 450 / 1000 = 0.45 ≤ 0.5 of its area, so the
+    // largest triple is head + object + left hand (1700 px > 1690 > 1490); the left
+    // hand is right of the object in the image (205 > 150), so it stays "left".
+    assert_eq!(
+        assign_head_and_hands_with(&cands, &points, None, &prior),
+        Some([1, 3, 0])
+    );
+    // With the rig (left camera centre C = (0, 0.055, 1.4)), by hand: |H - C| =
+    // 2.41361 m, |O - C| = 3.30469 m, so the object's depth-corrected area is
+    // 450 · (3.30469 / 2.41361)² = 450 · 1.8747 = 843.6 px > 500 px; and it is
+    // (O - H) · (H - C) / |H - C| = 0.875 m behind the head, more than 0.5 +
+    // 2.41361² / (300 · 0.11) = 0.6765 m. The person's triple is taken.
+    assert_eq!(
+        assign_head_and_hands_with(&cands, &points, Some(&rig), &prior),
+        Some([1, 2, 0])
+    );
+    // The head must be within its height range: the same person 1 m lower (head at
+    // 0.65 m) is no person.
+    let low: Vec<_> = points.iter().map(|p| p - nalgebra::Vector3::z()).collect();
+    assert_eq!(
+        assign_head_and_hands_with(&cands[..3], &low[..3], Some(&rig), &prior),
+        None
+    );
+    assert_eq!(
+        assign_head_and_hands_with(&cands[..3], &points[..3], Some(&rig), &prior),
+        Some([1, 2, 0])
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// The shirt check of acquisition
+// ---------------------------------------------------------------------------------------
+
+/// A 320 × 240 foreground mask that is 1 in the rectangle `[x0, x1] × [y0, y1]`.
+fn rect_mask(x0: usize, y0: usize, x1: usize, y1: usize) -> Vec<u8> {
+    let mut m = vec![0u8; 320 * 240];
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            m[y * 320 + x] = 1;
+        }
+    }
+    m
+}
+
+/// The still person's torso in the left image: the head (centre (160, 60), radius
+/// 18 px) ends at y ≈ 78, the hands are at (194.6, 147.7) and (117.1, 152.1) with
+/// radii 11.5 and 10.7 px; a shirt from the chin down over x = 95..225 covers the
+/// window below the head and the rings around both hands.
+fn shirt() -> Vec<u8> {
+    rect_mask(95, 79, 225, 239)
+}
+
+#[test]
+fn acquisition_with_a_foreground_mask_needs_a_shirt_next_to_the_blobs() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let fresh = || StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+
+    // With the shirt: all three parts, where they are.
+    let mut st = fresh();
+    let out = st
+        .update_with_foreground(&l, &r, Some(&shirt()), 320, 240)
+        .unwrap();
+    for (i, c) in out.iter().enumerate() {
+        let e = (c.expect("assigned") - s[i].0).norm();
+        assert!(e < 0.02, "part {i}: {e} m");
+    }
+    // Once acquired, the parts are kept by their track ids, shirt or not.
+    let empty = vec![0u8; 320 * 240];
+    let out = st
+        .update_with_foreground(&l, &r, Some(&empty), 320, 240)
+        .unwrap();
+    assert!(out.iter().all(Option::is_some));
+
+    // The same skin blobs with an empty foreground mask: three stereo pairs, but no
+    // blob has shirt pixels next to it, so nothing is assigned.
+    let mut st = fresh();
+    for _ in 0..3 {
+        let out = st
+            .update_with_foreground(&l, &r, Some(&empty), 320, 240)
+            .unwrap();
+        assert_eq!(out, [None; 3]);
+        assert_eq!(st.pairs().len(), 3);
+        assert_eq!(st.part_track_ids(), [None; 3]);
+    }
+    // Without a foreground mask there is no shirt check.
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert!(out.iter().all(Option::is_some));
+
+    // A shirt around the hands but not below the head (it starts at y = 115, the
+    // window below the head ends at y ≈ 101): no head, so no person.
+    let mut st = fresh();
+    let hands_only = rect_mask(95, 115, 225, 239);
+    let out = st
+        .update_with_foreground(&l, &r, Some(&hands_only), 320, 240)
+        .unwrap();
+    assert_eq!(out, [None; 3]);
+    // A collar below the head only, no sleeves around the hands: no hands.
+    let mut st = fresh();
+    let collar = rect_mask(130, 79, 190, 110);
+    let out = st
+        .update_with_foreground(&l, &r, Some(&collar), 320, 240)
+        .unwrap();
+    assert_eq!(out, [None; 3]);
+}
+
+#[test]
+fn a_foreground_mask_of_the_wrong_length_is_rejected_without_losing_tracks() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    for _ in 0..3 {
+        st.update_with_foreground(&l, &r, Some(&shirt()), 320, 240)
+            .unwrap();
+    }
+    let ids = st.part_track_ids();
+    let positions = st.positions();
+    let tracks = st.left_tracker().tracks().to_vec();
+    assert!(ids.iter().all(Option::is_some));
+    let short = vec![1u8; 320 * 240 - 1];
+    let err = st
+        .update_with_foreground(&l, &r, Some(&short), 320, 240)
+        .unwrap_err();
+    assert!(matches!(err, Error::DimensionMismatch { .. }), "{err}");
+    assert_eq!(st.part_track_ids(), ids);
+    assert_eq!(st.positions(), positions);
+    assert_eq!(
+        st.left_tracker().tracks(),
+        &tracks[..],
+        "trackers untouched"
+    );
+    // The next valid frame goes on with the same parts.
+    let out = st
+        .update_with_foreground(&l, &r, Some(&shirt()), 320, 240)
+        .unwrap();
+    assert!(out.iter().all(Option::is_some));
+    assert_eq!(st.part_track_ids(), ids);
+}
+
+// ---------------------------------------------------------------------------------------
+// Predicted and merged tracks in stereo
+// ---------------------------------------------------------------------------------------
+
+/// The moving `scene` with the left hand hidden from both cameras in `hidden`.
+fn run_hidden_in_both(
+    params: StereoBlobParams,
+    hidden: std::ops::Range<usize>,
+) -> Vec<[Option<Point3<f64>>; 3]> {
+    let rig = rectified_rig();
+    let mut st = StereoBlobTracker::new(rig.clone(), params).unwrap();
+    (0..22)
+        .map(|t| {
+            let s = scene(t);
+            let hide: &[usize] = if hidden.contains(&t) { &[0] } else { &[] };
+            let l = render(rig.left(), &s, hide);
+            let r = render(rig.right(), &s, hide);
+            st.update_masks(&l, &r, 320, 240).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn a_hand_hidden_in_both_views_is_predicted_for_at_most_max_predicted_frames() {
+    let params = StereoBlobParams::default();
+    assert_eq!(params.max_predicted_frames, 3);
+    // Hidden in frames 10..16: its tracks are predicted with 1..=6 frames missed
+    // (the trackers keep them up to max_missed = 10).
+    let out = run_hidden_in_both(params, 10..16);
+    for (t, c) in out.iter().enumerate() {
+        let expected_some = !(13..16).contains(&t);
+        assert_eq!(c[0].is_some(), expected_some, "frame {t}: left hand");
+        assert!(c[1].is_some() && c[2].is_some(), "frame {t}");
+        if let Some(p) = c[0] {
+            // Measured frames are within 2 cm (see the pipeline test); predicted ones
+            // are on the left ray of the constant-velocity prediction at the last
+            // range, and the hand moves 7 mm per frame.
+            let e = (p - scene(t)[0].0).norm();
+            assert!(e < 0.03, "frame {t}: {e} m");
+        }
+    }
+    // With a longer allowance the prediction is used throughout the occlusion.
+    let out = run_hidden_in_both(
+        StereoBlobParams {
+            max_predicted_frames: 6,
+            ..StereoBlobParams::default()
+        },
+        10..16,
+    );
+    assert!(out.iter().all(|c| c.iter().all(Option::is_some)));
+}
+
+#[test]
+fn a_merged_track_is_held_inside_the_merged_blobs_box() {
+    // Disc A (r = 8 px) moves right at 4 px/frame onto the still disc B at (100, 60) and
+    // stops at x = 88, overlapping it: from frame 11 (A at 84, touching B) they are one
+    // blob. A's constant-velocity prediction would go on at 4 px/frame and leave the
+    // merged blob's box (x ≤ 108 + 0.5 + margin) within a few frames.
+    let a_x = |t: usize| (40.0 + 4.0 * t as f64).min(88.0);
+    let params = TrackerParams::default();
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(params).unwrap();
+    let mut ids = None;
+    let mut merged_frames = 0;
+    let mut held_frames = 0;
+    let mut merge_start = None;
+    for t in 0..25 {
+        let blobs = blobs_of(&mut ex, &[(a_x(t), 60.0, 8.0), (100.0, 60.0, 8.0)]);
+        tr.update(&blobs).unwrap();
+        assert_eq!(tr.tracks().len(), 2, "frame {t}");
+        let (id_a, id_b) = *ids.get_or_insert_with(|| {
+            let t0 = &tr.tracks()[0];
+            if (t0.position.x - 40.0).abs() < 1.0 {
+                (t0.id, tr.tracks()[1].id)
+            } else {
+                (tr.tracks()[1].id, t0.id)
+            }
+        });
+        if blobs.len() == 1 {
+            merged_frames += 1;
+            let start = *merge_start.get_or_insert(t);
+            let b = &blobs[0];
+            for id in [id_a, id_b] {
+                let k = tr.track(id).unwrap();
+                assert_eq!(k.state, TrackState::Merged, "frame {t}");
+                assert!(
+                    b.bbox_contains(&k.position, params.merge_margin_px),
+                    "frame {t}: track {id} at {} outside {:?}",
+                    k.position,
+                    b.bbox
+                );
+            }
+            let a = tr.track(id_a).unwrap();
+            // Free constant-velocity prediction: A's position when the merge started
+            // plus 4 px per frame since.
+            let free = a_x(start - 1) + 4.0 * (t - start + 1) as f64;
+            let edge = b.bbox.2 as f64 + 0.5 + params.merge_margin_px;
+            if free > edge {
+                held_frames += 1;
+                assert_eq!(a.position.x, edge, "frame {t}: held at the box's edge");
+                assert_eq!(a.velocity.x, 0.0, "frame {t}: stopped moving out");
+            } else {
+                // Still inside: the prediction itself, not the merged centroid.
+                assert!(
+                    (a.position.x - free).abs() < 1e-9,
+                    "frame {t}: {}",
+                    a.position
+                );
+            }
+        } else {
+            assert_eq!(tr.track(id_a).unwrap().state, TrackState::Measured);
+        }
+    }
+    assert_eq!(merge_start, Some(11));
+    assert!(merged_frames >= 10, "{merged_frames}");
+    assert!(
+        held_frames >= 5,
+        "{held_frames} frames where the free prediction left the box"
+    );
+}
+
+#[test]
+fn during_a_merge_a_part_keeps_its_range_from_the_left_camera() {
+    // The left hand, 0.2 m in front of the head, sweeps across the face at 2 cm per
+    // frame and stops in front of it: hand and head blobs merge in both views from
+    // frame 10, and the merged tracks follow their constant-velocity predictions.
+    let rig = rectified_rig();
+    let hand = |t: usize| Point3::new((0.34 - 0.02 * t as f64).max(0.04), -0.3, 1.3);
+    let spheres = |t: usize| {
+        vec![
+            (hand(t), 0.05),
+            (Point3::new(-0.25, 0.15, 1.4), 0.05),
+            (Point3::new(0.0, -0.3, 1.5), 0.09),
+        ]
+    };
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    let origin = rig.left().centre();
+    let mut last_range: [Option<f64>; 3] = [None; 3];
+    let mut held = [0usize; 3];
+    let mut largest_raw_offset: f64 = 0.0;
+    for t in 0..22 {
+        let s = spheres(t);
+        let out = st
+            .update_masks(
+                &render(rig.left(), &s, &[]),
+                &render(rig.right(), &s, &[]),
+                320,
+                240,
+            )
+            .unwrap();
+        let ids = st.part_track_ids();
+        for i in [0, 2] {
+            let p = out[i].unwrap_or_else(|| panic!("frame {t}: part {i} missing"));
+            let (l_id, r_id) = ids[i].unwrap();
+            let pair = st
+                .pairs()
+                .iter()
+                .find(|p| p.left_id == l_id && p.right_id == r_id)
+                .unwrap();
+            let range = (p - origin).norm();
+            if pair.predicted {
+                // Merged in at least one view: the part stays at its last range, on
+                // the left ray through the pair's left centroid.
+                let r0 = last_range[i].unwrap();
+                assert!(
+                    (range - r0).abs() < 1e-9,
+                    "frame {t}: part {i} at {range} m, was {r0} m"
+                );
+                let (o, dir) = rig.left().ray(pair.left.centroid).unwrap();
+                assert!(((p - o).normalize() - dir.into_inner()).norm() < 1e-9);
+                held[i] += 1;
+                largest_raw_offset =
+                    largest_raw_offset.max(((pair.point - origin).norm() - r0).abs());
+            } else {
+                assert!(
+                    (p - pair.point).norm() < 1e-12,
+                    "frame {t}: measured pairs as triangulated"
+                );
+                if i == 0 {
+                    assert!((p - hand(t)).norm() < 0.02, "frame {t}");
+                }
+            }
+            last_range[i] = Some(range);
+        }
+    }
+    assert!(held[0] >= 8 && held[2] >= 8, "held frames {held:?}");
+    // The triangulation of the hand's predicted centroids wandered off by several cm
+    // (measured: 5.9 cm), which the depth hold kept out.
+    assert!(largest_raw_offset > 0.03, "{largest_raw_offset}");
 }

@@ -261,3 +261,145 @@ fn bad_input_is_an_error_and_zero_weights_reinitialise() {
     assert!(e.reinitialised);
     assert!(e.mean.iter().all(|v| v.is_finite()));
 }
+
+/// The left hand `f_1` of a configuration.
+fn left_hand(scene: &Scene, q: &[f64]) -> Point3<f64> {
+    let mut ws = scene.body.new_workspace();
+    scene.body.pose(q, &mut ws).unwrap();
+    scene.body.entities(&ws).unwrap()[0]
+}
+
+/// Runs a filter started at the true pose on the true edge maps, with `c_1` given per
+/// frame by `c1(t)` (the other entities true), and returns the estimates.
+fn run_with_c1(
+    scene: &Scene,
+    params: FilterParams,
+    frames: usize,
+    c1: impl Fn(usize) -> Option<Point3<f64>>,
+) -> Vec<mocap_pf::Estimate> {
+    let mut f = ParticleFilter::new(scene.body.clone(), params, 11).unwrap();
+    f.initialise_at(&scene.q).unwrap();
+    let views = [
+        ViewObservation {
+            view: &scene.views[0],
+            gradient: MapRef::new(&scene.maps[0], W, H).unwrap(),
+            foreground: None,
+        },
+        ViewObservation {
+            view: &scene.views[1],
+            gradient: MapRef::new(&scene.maps[1], W, H).unwrap(),
+            foreground: None,
+        },
+    ];
+    (0..frames)
+        .map(|t| {
+            let mut entities = scene.entities.map(Some);
+            entities[0] = c1(t);
+            f.step(&Observation {
+                views: &views,
+                entities,
+            })
+            .unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn an_entity_far_from_the_estimate_is_gated_then_let_through() {
+    let s = scene();
+    // c_1 true, then 1 m to the side (a skin-coloured object, say) in frames 5..10,
+    // true in 10..12, and off again in 12..14.
+    let off = s.entities[0] + nalgebra::Vector3::new(0.0, 1.0, 0.0);
+    let c1 = |t: usize| {
+        Some(if (5..10).contains(&t) || (12..14).contains(&t) {
+            off
+        } else {
+            s.entities[0]
+        })
+    };
+    let mut p = params(100);
+    p.entity_gate_m = Some(0.3);
+    p.gate_release_frames = 3;
+    let gated = run_with_c1(&s, p.clone(), 14, c1);
+    let err = |e: &mocap_pf::Estimate| (left_hand(&s, &e.mean) - s.entities[0]).norm();
+    for (t, e) in gated.iter().enumerate() {
+        // Dropped for the first 3 frames of each run of far-off frames, then let
+        // through; a frame within the gate resets the count.
+        let expect = matches!(t, 5..=7 | 12..=13);
+        assert_eq!(e.gated, [expect, false, false], "frame {t}");
+        if t < 8 {
+            // Measured: at most 3.7 mm while gated (the model is started on the truth).
+            assert!(err(e) < 0.01, "frame {t}: left hand {} m off", err(e));
+        }
+    }
+    // Let through, c_1 pulls the hand away (measured: 3.6 mm at frame 7, 17 mm at 9).
+    assert!(err(&gated[9]) > err(&gated[7]) + 0.005);
+    // Without the gate nothing is dropped and the hand follows the far c_1 at once
+    // (measured: 35 mm off at frame 7).
+    p.entity_gate_m = None;
+    let free = run_with_c1(&s, p, 8, c1);
+    assert!(free.iter().all(|e| e.gated == [false; 3]));
+    assert!(err(&free[7]) > 0.02, "{}", err(&free[7]));
+}
+
+#[test]
+fn bad_gate_and_depth_weight_settings_are_rejected() {
+    let body = UpperBody::paper().unwrap();
+    for g in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+        let mut p = params(10);
+        p.entity_gate_m = Some(g);
+        assert!(
+            matches!(
+                ParticleFilter::new(body.clone(), p, 1),
+                Err(Error::InvalidParameter {
+                    name: "entity_gate_m",
+                    ..
+                })
+            ),
+            "gate {g}"
+        );
+    }
+    for w in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+        let mut p = params(10);
+        p.cues.depth_weight = w;
+        assert!(
+            matches!(
+                ParticleFilter::new(body.clone(), p, 1),
+                Err(Error::InvalidParameter {
+                    name: "depth_weight",
+                    ..
+                })
+            ),
+            "depth weight {w}"
+        );
+    }
+    let mut p = params(10);
+    p.entity_gate_m = Some(0.3);
+    p.cues.depth_weight = 0.25;
+    assert!(ParticleFilter::new(body, p, 1).is_ok());
+}
+
+#[test]
+fn a_depth_weight_below_one_lets_c_i_pull_less_along_the_viewing_ray() {
+    let s = scene();
+    // c_1 moved 0.15 m along the ray from the first view's centre (the origin of the
+    // depth split) through the true hand: a depth error of the triangulation.
+    let centre = s.views[0].centre();
+    let ray = (s.entities[0] - centre).normalize();
+    let off = s.entities[0] + ray * 0.15;
+    let pull = |w: f64| {
+        let mut p = params(100);
+        p.cues.depth_weight = w;
+        let est = run_with_c1(&s, p, 6, |t| Some(if t < 2 { s.entities[0] } else { off }));
+        (left_hand(&s, &est[5].mean) - s.entities[0]).dot(&ray)
+    };
+    let (paper, weak) = (pull(1.0), pull(0.2));
+    // With the paper's isotropic d_i the hand follows c_1 along the ray (measured:
+    // 13.5 mm after 4 frames); with 0.2 the along-ray term is 25 times weaker and the
+    // edge cue holds the hand (measured: -1.5 mm).
+    assert!(paper > 0.008, "paper: {paper} m along the ray");
+    assert!(
+        weak.abs() < 0.005,
+        "depth weight 0.2: {weak} m along the ray"
+    );
+}
