@@ -481,7 +481,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         format!("{fpsk:.1}"),
     ]);
 
-    // Cue ablation: the same observations, three likelihoods.
+    // Cue ablation: the same observations, three likelihoods, all with the paper's
+    // prediction (no guided proposal, which would feed the blobs in even without the
+    // distance cue); then the protocol's runs (edge + distance with the guided
+    // proposal) for comparison.
     let ablations: [(&str, &str, CueSet); 3] = [
         (
             "edge",
@@ -504,14 +507,25 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         ("edge_distance", "edge + distance (paper)", CueSet::PAPER),
     ];
     let mut ablation_results: Vec<(&str, &str, Vec<SequenceResult>)> = Vec::new();
-    for (key, label, cue_set) in ablations {
-        let runs = if cue_set == config.filter.cue_set {
-            // The protocol's run: same settings, same seeds, same result.
-            results.clone()
-        } else {
-            let mut params = config.filter.clone();
-            params.cue_set = cue_set;
-            track_all(&params, &format!("ablation {label}"))?
+    let guided_label = "edge + distance + guided proposal (the protocol's runs)";
+    let ablation_runs = ablations
+        .iter()
+        .map(|&(key, label, cue_set)| (key, label, Some(cue_set)))
+        .chain(std::iter::once((
+            "edge_distance_guided",
+            guided_label,
+            None,
+        )));
+    for (key, label, cue_set) in ablation_runs {
+        let runs = match cue_set {
+            Some(cue_set) => {
+                let mut params = config.filter.clone();
+                params.cue_set = cue_set;
+                params.guided_fraction = 0.0;
+                track_all(&params, &format!("ablation {label}"))?
+            }
+            // The protocol's runs: same settings, same seeds, same result.
+            None => results.clone(),
         };
         let mut pooled = pooled_hand_errors(&runs);
         let median = finite(
@@ -693,7 +707,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         },
         Table {
             caption: format!(
-                "Cue ablation (N = {}): hand error median (cm) / frames to initialise / frames lost, per sequence and cue set; last row: median of the hand errors pooled over the sequences",
+                "Cue ablation (N = {}): hand error median (cm) / frames to initialise / frames lost, per sequence and cue set — the three cue sets with the paper's prediction (no guided proposal), the last column the protocol's runs; last row: median of the hand errors pooled over the sequences",
                 config.filter.particles
             ),
             header: std::iter::once("sequence".to_string())

@@ -92,6 +92,7 @@ fn bench(c: &mut Criterion) {
         edge_spacing_px: 3.0,
         region_spacing_px: 4.0,
         velocity_factor: 0.5,
+        base_velocity_factor: 0.5,
         noise: NoiseParams::default(),
         prior: Prior {
             base_centre: Point3::new(2.2, 0.0, 0.93),
@@ -101,6 +102,8 @@ fn bench(c: &mut Criterion) {
         },
         entity_gate_m: None,
         gate_release_frames: 0,
+        guided_fraction: 0.0,
+        guided_step: 0.0,
     };
     c.bench_function("mocap-pf/model/pose", |b| {
         b.iter(|| body.pose(black_box(&q), &mut ws).expect("pose"))

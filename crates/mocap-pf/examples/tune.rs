@@ -1,7 +1,8 @@
 //! Chooses the filter's settings on **training** sequences (paper 04 protocol, other
 //! seeds than the test sequences of `cargo xtask eval azad2007`): the scripted
-//! sequences (standing, waving, reaching, fast) rendered with
-//! [`mocap_pf::eval::TRAIN_SEED`]; the recorded clips are never used here.
+//! sequences (standing, waving, reaching, fast) and a walk with a turn (`step`),
+//! rendered with [`mocap_pf::eval::TRAIN_SEED`]
+//! ([`mocap_pf::eval::training_sequences`]); the recorded clips are never used here.
 //!
 //! Coordinate search: starting from the current defaults, each setting in turn takes
 //! the candidate value with the lowest score (mean hand error over every frame of every
@@ -9,7 +10,9 @@
 //!
 //! Run with `cargo run --release -p mocap-pf --example tune` (about 6 minutes).
 
-use mocap_pf::eval::{prepare_sequence, sequences, track_prepared, Drive, EvalConfig, TRAIN_SEED};
+use mocap_pf::eval::{
+    prepare_sequence, track_prepared, training_sequences, EvalConfig, TRAIN_SEED,
+};
 use mocap_pf::{FilterParams, UpperBody};
 use oac_core::rng::item_seed;
 
@@ -18,10 +21,7 @@ type Setter = fn(&mut FilterParams, f64);
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let config = EvalConfig::new(false);
     let body = UpperBody::paper()?;
-    let specs: Vec<_> = sequences()
-        .into_iter()
-        .filter(|s| matches!(s.drive, Drive::Scripted(_)))
-        .collect();
+    let specs = training_sequences();
     let mut prepared = Vec::new();
     for (k, spec) in specs.iter().enumerate() {
         prepared.push(prepare_sequence(
@@ -59,16 +59,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         Ok((total / prepared.len() as f64, cells))
     };
+    // The ray-weighted distance cue (`cues.depth_weight` < 1) was worse on every
+    // training run tried (1, 0.5, 0.25, 0.1); it stays at the paper's 1.
     let knobs: Vec<(&str, Setter, Vec<f64>)> = vec![
         (
-            "sigma_g",
-            |p, v| p.cues.sigma_g = v,
-            vec![0.1, 0.14, 0.2, 0.3],
+            "guided_fraction",
+            |p, v| p.guided_fraction = v,
+            vec![0.0, 0.1, 0.3, 0.5],
         ),
+        ("guided_step", |p, v| p.guided_step = v, vec![0.3, 0.6, 1.0]),
+        ("sigma_g", |p, v| p.cues.sigma_g = v, vec![0.1, 0.14, 0.2]),
         (
-            "depth_weight",
-            |p, v| p.cues.depth_weight = v,
-            vec![1.0, 0.5, 0.25, 0.1],
+            "sigma_d",
+            |p, v| p.cues.sigma_d = v,
+            vec![0.02, 0.035, 0.05],
         ),
         (
             "entity_gate_m",
@@ -76,19 +80,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             vec![0.0, 0.25, 0.4, 0.6],
         ),
         (
-            "sigma_d",
-            |p, v| p.cues.sigma_d = v,
-            vec![0.01, 0.02, 0.035, 0.05],
-        ),
-        (
             "joint_rad",
             |p, v| p.noise.joint_rad = v,
-            vec![0.05, 0.08, 0.12, 0.18],
+            vec![0.08, 0.12, 0.18],
         ),
         (
             "base_translation_m",
             |p, v| p.noise.base_translation_m = v,
-            vec![0.005, 0.01, 0.015, 0.03],
+            vec![0.005, 0.01, 0.02, 0.04],
         ),
         (
             "base_rotation_rad",
@@ -98,7 +97,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "velocity_factor",
             |p, v| p.velocity_factor = v,
-            vec![0.0, 0.3, 0.5, 0.8],
+            vec![0.0, 0.3, 0.5],
+        ),
+        (
+            "base_velocity_factor",
+            |p, v| p.base_velocity_factor = v,
+            vec![0.0, 0.5, 0.8, 1.0],
         ),
         ("omega", |p, v| p.noise.omega = v, vec![1.5, 3.0, 6.0]),
     ];

@@ -33,7 +33,9 @@ use crate::filter::{
 };
 use crate::image::{FloatImage, GrayImage, Pipeline, PipelineParams, RgbImage, StageTimings};
 use crate::model::{CameraView, UpperBody};
-use crate::motion::{recorded_motion, scripted_motion, Placement, RecordedMotion, ScriptedMotion};
+use crate::motion::{
+    recorded_motion_at_speed, scripted_motion, Placement, RecordedMotion, ScriptedMotion,
+};
 use crate::sim::{RoomParams, SimParams, Simulator};
 use nalgebra::Point3;
 use oac_core::rng::{item_rng, item_seed};
@@ -69,10 +71,13 @@ pub struct SequenceSpec {
     pub placement: Placement,
     /// The room.
     pub room: RoomParams,
+    /// Playback speed of a recorded clip (1: as recorded; ignored for scripted motions).
+    pub speed: f64,
 }
 
 /// The protocol's sequences: initialisation (standing), the punch of Fig. 5 and a dance
-/// (recorded), waving, reaching to a table and fast arm motion (scripted).
+/// (recorded), waving, reaching to a table and fast arm motion (scripted), and the two
+/// recorded clips again at half speed.
 pub fn sequences() -> Vec<SequenceSpec> {
     let facing = std::f64::consts::PI;
     let room = |distractors: usize, table: Option<f64>| RoomParams {
@@ -91,42 +96,96 @@ pub fn sequences() -> Vec<SequenceSpec> {
             drive: Drive::Scripted(ScriptedMotion::Stand),
             placement: at(2.4, 0.0),
             room: room(1, None),
+            speed: 1.0,
         },
         SequenceSpec {
-            // The clip steps 2.1 m towards the cameras and to the person's left while
-            // turning by up to 90°: start far and to the other side, so the person stays
-            // in view.
+            // The clip walks 2.1 m diagonally towards the cameras (about 1 m/s) while
+            // turning: this start keeps the head and hands at least 8° inside the
+            // horizontal field of view (±30.6°) over the whole clip, 1.35–3.3 m away.
             name: "punch",
             drive: Drive::Recorded(RecordedMotion::Punch),
-            placement: at(3.6, 0.8),
+            placement: at(3.3, 1.1),
             room: room(0, None),
+            speed: 1.0,
         },
         SequenceSpec {
             name: "waving",
             drive: Drive::Scripted(ScriptedMotion::Waving),
             placement: at(2.4, 0.0),
             room: room(2, None),
+            speed: 1.0,
         },
         SequenceSpec {
             name: "reaching",
             drive: Drive::Scripted(ScriptedMotion::Reaching),
             placement: at(2.5, 0.0),
             room: room(1, Some(1.55)),
+            speed: 1.0,
         },
         SequenceSpec {
             name: "fast",
             drive: Drive::Scripted(ScriptedMotion::Fast),
             placement: at(2.4, 0.0),
             room: room(0, None),
+            speed: 1.0,
         },
         SequenceSpec {
-            // The clip moves 1.3 m sideways and turns: start on the other side.
+            // The clip steps 1.25 m sideways and turns: this start keeps it at least 9°
+            // inside the field of view.
             name: "dance",
             drive: Drive::Recorded(RecordedMotion::Dance),
-            placement: at(2.8, 0.6),
+            placement: at(3.1, 0.8),
             room: room(1, None),
+            speed: 1.0,
+        },
+        SequenceSpec {
+            // The recorded clips are athletic: wrists up to 7 m/s in the punch and
+            // 9.5 m/s in the dance. At half speed they are demonstrations at a pace
+            // the paper's "when moving slowly" covers.
+            name: "punch_half",
+            drive: Drive::Recorded(RecordedMotion::Punch),
+            placement: at(3.3, 1.1),
+            room: room(0, None),
+            speed: 0.5,
+        },
+        SequenceSpec {
+            name: "dance_half",
+            drive: Drive::Recorded(RecordedMotion::Dance),
+            placement: at(3.1, 0.8),
+            room: room(1, None),
+            speed: 0.5,
         },
     ]
+}
+
+/// The training sequences on which the filter's settings are chosen
+/// (`examples/tune.rs`, rendered with [`TRAIN_SEED`]): the scripted test sequences'
+/// specifications (their motions, rooms and noise come out differently from another
+/// seed) and `step`, a walk with a turn that stands in for the base motion of the
+/// recorded clips, which are never trained on.
+pub fn training_sequences() -> Vec<SequenceSpec> {
+    let mut specs: Vec<SequenceSpec> = sequences()
+        .into_iter()
+        .filter(|s| matches!(s.drive, Drive::Scripted(_)))
+        .collect();
+    specs.push(SequenceSpec {
+        // Walks towards the cameras and sideways from 3 m: start to the side it
+        // is less likely to walk to.
+        name: "step",
+        drive: Drive::Scripted(ScriptedMotion::Step),
+        placement: Placement {
+            pelvis: [3.0, 0.3, 0.93],
+            yaw_rad: std::f64::consts::PI,
+        },
+        room: RoomParams {
+            wall_distance_m: 4.2,
+            clutter: 5,
+            skin_distractors: 1,
+            table_at_m: None,
+        },
+        speed: 1.0,
+    });
+    specs
 }
 
 /// Settings of the evaluation.
@@ -153,21 +212,22 @@ impl EvalConfig {
             filter: FilterParams {
                 particles: if quick { 500 } else { 1000 },
                 // Chosen on the training sequences (`examples/tune.rs`, TRAIN_SEED):
-                // σ_g, σ_d, the joint and base noise, k_v, ω and the entity gate; the
-                // depth weight stayed at the paper's 1.
+                // σ_g, σ_d, the joint and base noise, both k_v, ω, the entity gate and
+                // the guided proposal; the depth weight stayed at the paper's 1.
                 cues: CueParams {
-                    sigma_g: 0.14,
-                    sigma_d: 0.035,
+                    sigma_g: 0.1,
+                    sigma_d: 0.05,
                     ..CueParams::default()
                 },
                 cue_set: CueSet::PAPER,
                 edge_spacing_px: 3.0,
                 region_spacing_px: 4.0,
                 velocity_factor: 0.0,
+                base_velocity_factor: 0.0,
                 noise: NoiseParams {
-                    base_translation_m: 0.01,
+                    base_translation_m: 0.005,
                     base_rotation_rad: 0.03,
-                    joint_rad: 0.12,
+                    joint_rad: 0.08,
                     omega: 3.0,
                     ..NoiseParams::default()
                 },
@@ -179,6 +239,8 @@ impl EvalConfig {
                 },
                 entity_gate_m: Some(0.4),
                 gate_release_frames: 8,
+                guided_fraction: 0.3,
+                guided_step: 1.0,
             },
             sim: SimParams::default(),
             lost_threshold_m: 0.15,
@@ -353,7 +415,8 @@ fn motion(
             ))
         }
         Drive::Recorded(m) => {
-            let (mut qs, rms) = recorded_motion(body, m, &spec.placement, rate_hz)?;
+            let (mut qs, rms) =
+                recorded_motion_at_speed(body, m, &spec.placement, rate_hz, spec.speed)?;
             qs.truncate(frames);
             Ok((qs, Some(rms)))
         }

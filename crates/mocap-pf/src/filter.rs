@@ -8,7 +8,7 @@
 //!    probability proportional to their weights (systematic resampling: one uniform
 //!    number per frame, so the draw is deterministic and `O(N)`).
 //! 2. *Prediction*: the first-order linear motion model `s' = s + k_v (s − s_prev)`
-//!    plus Gaussian noise `a_t σ_j` per DOF `j`, clamped to the joint limits. The noise
+//!    (separate `k_v` for the base and the arms) plus Gaussian noise `a_t σ_j` per DOF `j`, clamped to the joint limits. The noise
 //!    is *adaptive*: `a_t = clamp(ω e_{t−1}, a_min, a_max)`, where `e_{t−1}` is the edge
 //!    error of the previous frame's best particle (`∈ [0, 1]`, [`crate::cues`]) — more
 //!    noise while the model does not match the images, less once it does (§II).
@@ -44,6 +44,14 @@ use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Particles per parallel work item of the prediction and the weighting: each item
+/// makes its scratch once (a model workspace allocates), and 1000 particles still give
+/// 31 items to balance over the threads.
+const BLOCK: usize = 32;
+
+/// Damping `λ` (m) of the guided proposal's least-squares step.
+const GUIDE_DAMPING_M: f64 = 0.05;
 
 /// Mixed into the seed of the resampling draws.
 const RESAMPLE_KEY: u64 = 0x5EED_0F2E_5A4D_1E00;
@@ -114,8 +122,12 @@ pub struct FilterParams {
     pub edge_spacing_px: f64,
     /// Spacing of the region samples (px), for the region cue.
     pub region_spacing_px: f64,
-    /// `k_v` of the first-order motion model (0: noise only, 1: constant velocity).
+    /// `k_v` of the first-order motion model for the arm joints (0: noise only, 1:
+    /// constant velocity).
     pub velocity_factor: f64,
+    /// `k_v` for the six base DOF (a walking person's pelvis moves at a nearly
+    /// constant velocity, the arms do not).
+    pub base_velocity_factor: f64,
     /// The prediction noise.
     pub noise: NoiseParams,
     /// The initial distribution.
@@ -130,6 +142,17 @@ pub struct FilterParams {
     pub entity_gate_m: Option<f64>,
     /// See [`FilterParams::entity_gate_m`].
     pub gate_release_frames: usize,
+    /// Guided proposal — an extension, not in the paper (0: the paper's prediction).
+    /// This fraction of the particles, after the motion model, steps its base position
+    /// towards the observed head `c_3` and each arm's four joints towards the observed
+    /// hand by damped least squares on the hand's Jacobian
+    /// ([`UpperBody::entity_jacobian`]), so that the prediction reaches fast hands and a
+    /// walking person that the noise alone would not. The weights are the likelihood
+    /// as before (the proposal density is not divided out, as in annealed and guided
+    /// particle filters for articulated tracking).
+    pub guided_fraction: f64,
+    /// The fraction of the least-squares step a guided particle takes, in `[0, 1]`.
+    pub guided_step: f64,
 }
 
 impl FilterParams {
@@ -163,6 +186,7 @@ impl FilterParams {
         }
         let non_negative = [
             ("velocity_factor", self.velocity_factor),
+            ("base_velocity_factor", self.base_velocity_factor),
             ("noise.base_translation_m", n.base_translation_m),
             ("noise.base_rotation_rad", n.base_rotation_rad),
             ("noise.joint_rad", n.joint_rad),
@@ -183,6 +207,18 @@ impl FilterParams {
                     name,
                     value: v,
                     reason: "must be finite and non-negative",
+                });
+            }
+        }
+        for (name, v) in [
+            ("guided_fraction", self.guided_fraction),
+            ("guided_step", self.guided_step),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must lie in [0, 1]",
                 });
             }
         }
@@ -264,6 +300,9 @@ pub struct ParticleFilter {
     dof: usize,
     /// Per-DOF noise standard deviations at scale 1.
     sigma: Vec<f64>,
+    /// The DOF indices of each arm (left, right: flexion, abduction, rotation, elbow),
+    /// for the guided proposal; `None` if the model lacks them.
+    arm_dofs: Option<[[usize; 4]; 2]>,
     /// Per-DOF limits (`-inf, inf` for the base).
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -320,11 +359,20 @@ impl ParticleFilter {
                 }
             }
         }
+        let arm = |side: char| -> Option<[usize; 4]> {
+            let mut out = [0; 4];
+            for (o, j) in out.iter_mut().zip(crate::motion::arm_joints(side)) {
+                *o = body.model().dof_index(&j).ok()?;
+            }
+            Some(out)
+        };
+        let arm_dofs = arm('l').zip(arm('r')).map(|(l, r)| [l, r]);
         let n = params.particles;
         Ok(Self {
             seed,
             dof,
             sigma,
+            arm_dofs,
             lower,
             upper,
             s: vec![0.0; n * dof],
@@ -485,7 +533,7 @@ impl ParticleFilter {
             self.resample();
         }
         let scale = self.noise_scale;
-        self.predict(scale);
+        self.predict(scale, &obs.entities);
         self.weigh(obs);
         let reinitialised = !self.normalise();
         if reinitialised {
@@ -532,23 +580,52 @@ impl ParticleFilter {
         std::mem::swap(&mut self.s_prev, &mut self.s_prev_next);
     }
 
-    /// Motion model and adaptive noise (module docs), in parallel.
-    fn predict(&mut self, scale: f64) {
+    /// Motion model and adaptive noise (module docs), and the guided proposal of
+    /// [`FilterParams::guided_fraction`], in parallel.
+    fn predict(&mut self, scale: f64, entities: &[Option<Point3<f64>>; 3]) {
         let n = self.params.particles as u64;
         let dof = self.dof;
-        let (kv, seed, frame) = (self.params.velocity_factor, self.seed, self.frame);
+        let (kv_arm, kv_base) = (
+            self.params.velocity_factor,
+            self.params.base_velocity_factor,
+        );
+        let (seed, frame) = (self.seed, self.frame);
         let (sigma, lower, upper) = (&self.sigma, &self.lower, &self.upper);
+        let guided = match self.arm_dofs {
+            Some(arms)
+                if self.params.guided_fraction > 0.0 && entities.iter().any(Option::is_some) =>
+            {
+                Some((arms, self.params.guided_fraction, self.params.guided_step))
+            }
+            _ => None,
+        };
+        let body = &self.body;
+        // Blocks of particles, so that a block's scratch (only for the guided proposal)
+        // is made once, not once per rayon split.
         self.s
-            .par_chunks_mut(dof)
-            .zip(self.s_prev.par_chunks_mut(dof))
+            .par_chunks_mut(dof * BLOCK)
+            .zip(self.s_prev.par_chunks_mut(dof * BLOCK))
             .enumerate()
-            .for_each(|(i, (q, q_prev))| {
-                let mut rng = item_rng(seed, frame * n + i as u64);
-                for k in 0..dof {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    let v = q[k] + kv * (q[k] - q_prev[k]) + scale * sigma[k] * z;
-                    q_prev[k] = q[k];
-                    q[k] = v.clamp(lower[k], upper[k]);
+            .for_each(|(b, (qs, q_prevs))| {
+                let mut scratch = None;
+                for (j, (q, q_prev)) in qs.chunks_mut(dof).zip(q_prevs.chunks_mut(dof)).enumerate()
+                {
+                    let i = (b * BLOCK + j) as u64;
+                    let mut rng = item_rng(seed, frame * n + i);
+                    for k in 0..dof {
+                        let z: f64 = StandardNormal.sample(&mut rng);
+                        let kv = if k < 6 { kv_base } else { kv_arm };
+                        let v = q[k] + kv * (q[k] - q_prev[k]) + scale * sigma[k] * z;
+                        q_prev[k] = q[k];
+                        q[k] = v.clamp(lower[k], upper[k]);
+                    }
+                    if let Some((arms, fraction, step)) = guided {
+                        if rng.random::<f64>() < fraction {
+                            let (ws, jac) = scratch
+                                .get_or_insert_with(|| (body.new_workspace(), body.new_jacobian()));
+                            guide(body, &arms, entities, step, q, lower, upper, ws, jac);
+                        }
+                    }
                 }
             });
     }
@@ -559,16 +636,23 @@ impl ParticleFilter {
         let params = &self.params;
         let body = &self.body;
         self.s
-            .par_chunks(dof)
-            .zip(self.log_w.par_iter_mut().zip(self.edge_err.par_iter_mut()))
-            .for_each_init(
-                || (body.new_workspace(), Vec::new()),
-                |(ws, regions), (q, (log_w, edge_err))| {
-                    let (lw, e) = log_likelihood(body, params, obs, q, ws, regions);
+            .par_chunks(dof * BLOCK)
+            .zip(
+                self.log_w
+                    .par_chunks_mut(BLOCK)
+                    .zip(self.edge_err.par_chunks_mut(BLOCK)),
+            )
+            .for_each(|(qs, (log_ws, edge_errs))| {
+                let (mut ws, mut regions) = (body.new_workspace(), Vec::new());
+                for (q, (log_w, edge_err)) in qs
+                    .chunks(dof)
+                    .zip(log_ws.iter_mut().zip(edge_errs.iter_mut()))
+                {
+                    let (lw, e) = log_likelihood(body, params, obs, q, &mut ws, &mut regions);
                     *log_w = lw;
                     *edge_err = e;
-                },
-            );
+                }
+            });
     }
 
     /// Normalises the weights in log space; `false` if every weight is zero.
@@ -618,6 +702,56 @@ impl ParticleFilter {
             noise_scale: scale,
             reinitialised,
             gated: [false; 3],
+        }
+    }
+}
+
+/// The guided proposal of one particle ([`FilterParams::guided_fraction`]): the base
+/// translation moves by `step · (c_3 − f_3)`, then each arm's joints by the damped
+/// least-squares step `step · Jᵀ (J Jᵀ + λ² I)⁻¹ (c_h − f_h)` on the hand's 3 × 4
+/// position Jacobian (a base translation leaves it unchanged), clamped to the limits.
+#[allow(clippy::too_many_arguments)]
+fn guide(
+    body: &UpperBody,
+    arms: &[[usize; 4]; 2],
+    c: &[Option<Point3<f64>>; 3],
+    step: f64,
+    q: &mut [f64],
+    lower: &[f64],
+    upper: &[f64],
+    ws: &mut ModelWorkspace,
+    jac: &mut nalgebra::Matrix6xX<f64>,
+) {
+    if body.pose(q, ws).is_err() {
+        return;
+    }
+    let Ok(f) = body.entities(ws) else {
+        return;
+    };
+    let mut shift = nalgebra::Vector3::zeros();
+    if let Some(c3) = c[2] {
+        shift = (c3 - f[2]) * step;
+        for (k, d) in shift.iter().enumerate() {
+            q[k] = (q[k] + d).clamp(lower[k], upper[k]);
+        }
+    }
+    for (h, arm) in arms.iter().enumerate() {
+        let Some(ch) = c[h] else {
+            continue;
+        };
+        let Ok(fh) = body.entity_jacobian(ws, h, jac) else {
+            continue;
+        };
+        let e = ch - (fh + shift);
+        let j = nalgebra::Matrix3x4::from_fn(|r, col| jac[(r, arm[col])]);
+        let a =
+            j * j.transpose() + nalgebra::Matrix3::identity() * (GUIDE_DAMPING_M * GUIDE_DAMPING_M);
+        let Some(inv) = a.try_inverse() else {
+            continue;
+        };
+        let dq = j.transpose() * (inv * e) * step;
+        for (col, &k) in arm.iter().enumerate() {
+            q[k] = (q[k] + dq[col]).clamp(lower[k], upper[k]);
         }
     }
 }

@@ -354,6 +354,38 @@ impl UpperBody {
         Ok(out)
     }
 
+    /// `f_i(s)` of entity `i` (0 left hand, 1 right hand, 2 head) for the last
+    /// [`UpperBody::pose`] and its world-frame Jacobian (rows 0–2: the point's linear
+    /// velocity per unit of each DOF) into `jacobian` (6 × dof, from
+    /// [`UpperBody::new_jacobian`]). Allocates nothing.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for an entity index above 2; [`Error::Robot`] for a
+    /// workspace or buffer of another model.
+    pub fn entity_jacobian(
+        &self,
+        ws: &ModelWorkspace,
+        entity: usize,
+        jacobian: &mut nalgebra::Matrix6xX<f64>,
+    ) -> Result<Point3<f64>> {
+        let &point = self
+            .entity_points
+            .get(entity)
+            .ok_or(Error::InvalidParameter {
+                name: "entity",
+                value: entity as f64,
+                reason: "must be 0 (left hand), 1 (right hand) or 2 (head)",
+            })?;
+        self.model
+            .point_jacobian_into(&ws.state, point, robot_model::Frame::World, jacobian)?;
+        Ok(self.model.point_position(&ws.state, point)?)
+    }
+
+    /// A zeroed Jacobian buffer for [`UpperBody::entity_jacobian`].
+    pub fn new_jacobian(&self) -> nalgebra::Matrix6xX<f64> {
+        self.model.new_jacobian()
+    }
+
     /// Samples the silhouette edges of the posed model (last [`UpperBody::pose`]) in
     /// `view`, one point every `spacing_px` pixels along every outline (module docs),
     /// into the workspace ([`ModelWorkspace::edges`]); returns their number. Samples

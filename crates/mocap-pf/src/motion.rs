@@ -32,15 +32,21 @@ pub enum ScriptedMotion {
     Reaching,
     /// Both arms swinging fast, alternately forward and back.
     Fast,
+    /// Walking 0.8–1.4 m (towards the cameras and sideways) at a peak of 0.8–1.5 m/s while
+    /// turning by up to ±35°, arms swinging with the steps, then gesturing with the right
+    /// arm: the base moves as in the recorded clips. Used for training the filter's
+    /// settings, not in the test sequences.
+    Step,
 }
 
 impl ScriptedMotion {
     /// All scripted motions.
-    pub const ALL: [ScriptedMotion; 4] = [
+    pub const ALL: [ScriptedMotion; 5] = [
         ScriptedMotion::Stand,
         ScriptedMotion::Waving,
         ScriptedMotion::Reaching,
         ScriptedMotion::Fast,
+        ScriptedMotion::Step,
     ];
 
     /// Short name.
@@ -50,6 +56,7 @@ impl ScriptedMotion {
             ScriptedMotion::Waving => "waving",
             ScriptedMotion::Reaching => "reaching",
             ScriptedMotion::Fast => "fast",
+            ScriptedMotion::Step => "step",
         }
     }
 }
@@ -67,8 +74,8 @@ pub struct Placement {
 /// One arm's pose: `[flexion, abduction, rotation, elbow flexion]` (rad).
 pub type ArmPose = [f64; 4];
 
-/// The joint names of one arm, in [`ArmPose`] order.
-fn arm_joints(side: char) -> [String; 4] {
+/// The joint names of one arm (`'l'` or `'r'`), in [`ArmPose`] order.
+pub(crate) fn arm_joints(side: char) -> [String; 4] {
     [
         "shoulder_flex",
         "shoulder_abd",
@@ -219,6 +226,36 @@ pub fn scripted_motion<R: Rng + ?Sized>(
             ];
             Box::new(move |t| (keyframes(&l_keys, t), keyframes(&r_keys, t)))
         }
+        ScriptedMotion::Step => {
+            // Arms swinging opposite to each other at the step frequency while walking,
+            // then the right arm points forward and comes back.
+            let f = uniform(rng, 0.8, 1.0);
+            let amp = uniform(rng, 0.15, 0.3);
+            let point = [
+                uniform(rng, 1.0, 1.4),
+                uniform(rng, 0.1, 0.4),
+                uniform(rng, -0.2, 0.2),
+                uniform(rng, 0.1, 0.4),
+            ];
+            let t_point = uniform(rng, 2.4, 2.8);
+            Box::new(move |t| {
+                let swing = amp * (TAU * f * t).sin() * (1.0 - min_jerk((t - 2.0) / 0.4));
+                let mut l = rest_l;
+                let mut r = rest_r;
+                l[0] += swing;
+                r[0] -= swing;
+                let r = keyframes(
+                    &[
+                        (t_point, r),
+                        (t_point + 0.7, point),
+                        (t_point + 1.2, point),
+                        (t_point + 1.9, rest_r),
+                    ],
+                    t,
+                );
+                (l, r)
+            })
+        }
         ScriptedMotion::Fast => {
             // Alternating swings of ±0.6–0.8 rad about a slightly forward arm at
             // 1.3–1.7 Hz, elbows bending with the swing: peak hand speeds of 3–4 m/s.
@@ -237,17 +274,35 @@ pub fn scripted_motion<R: Rng + ?Sized>(
             })
         }
     };
+    // The base path of `Step` (zero for the other motions): a minimum-jerk walk of
+    // `walk_m` in the person's frame (forward = towards the cameras, left) and a turn.
+    let walk = if motion == ScriptedMotion::Step {
+        let dist = uniform(rng, 0.8, 1.4);
+        let dir = uniform(rng, -1.2, 1.2); // 0: straight towards the cameras
+        let start = uniform(rng, 0.3, 0.6);
+        let duration = dist / uniform(rng, 0.8, 1.5) * 1.875; // the min-jerk peak speed
+        let turn = uniform(rng, -0.6, 0.6);
+        Some((dist * dir.cos(), dist * dir.sin(), start, duration, turn))
+    } else {
+        None
+    };
     let mut out = Vec::with_capacity(frames);
     for k in 0..frames {
         let t = k as f64 / rate_hz;
         let mut q = model.neutral_configuration();
         let sway = sway_amp * (TAU * sway_f * t + sway_phase).sin();
         let (s, c) = placement.yaw_rad.sin_cos();
-        // Sideways in the person's frame (their y axis).
-        q[0] = placement.pelvis[0] - s * sway;
-        q[1] = placement.pelvis[1] + c * sway;
+        let (fwd, side, turn) = walk.map_or((0.0, 0.0, 0.0), |(f, l, start, dur, turn)| {
+            let u = min_jerk((t - start) / dur);
+            (f * u, l * u, turn * u)
+        });
+        // Forward is the person's +x, sideways their +y (world: rotated by the yaw).
+        let (dx, dy) = (c * fwd - s * side, s * fwd + c * side);
+        q[0] = placement.pelvis[0] + dx - s * sway;
+        q[1] = placement.pelvis[1] + dy + c * sway;
         q[2] = placement.pelvis[2];
-        q[3] = placement.yaw_rad + yaw_amp * (TAU * sway_f * t + sway_phase + 0.5 * PI).sin();
+        q[3] =
+            placement.yaw_rad + turn + yaw_amp * (TAU * sway_f * t + sway_phase + 0.5 * PI).sin();
         let (l, r) = arms(t.min(duration));
         for (idx, pose) in [(left, l), (right, r)] {
             for (&i, &v) in idx.iter().zip(&pose) {
@@ -308,8 +363,32 @@ pub fn recorded_motion(
     placement: &Placement,
     rate_hz: f64,
 ) -> Result<(Vec<Vec<f64>>, f64)> {
+    recorded_motion_at_speed(body, motion, placement, rate_hz, 1.0)
+}
+
+/// As [`recorded_motion`], played at `speed` times the recorded speed (0.5: twice as
+/// many frames, every motion half as fast), e.g. a demonstration of the recorded
+/// movement at a slower pace.
+///
+/// # Errors
+/// As [`recorded_motion`]; [`Error::InvalidParameter`] unless `speed` is finite and
+/// positive.
+pub fn recorded_motion_at_speed(
+    body: &UpperBody,
+    motion: RecordedMotion,
+    placement: &Placement,
+    rate_hz: f64,
+    speed: f64,
+) -> Result<(Vec<Vec<f64>>, f64)> {
     use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-    let clip = oac_core::MotionClip::from_json_str(motion.text())?.resample(rate_hz)?;
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "speed",
+            value: speed,
+            reason: "must be finite and positive",
+        });
+    }
+    let clip = oac_core::MotionClip::from_json_str(motion.text())?.resample(rate_hz / speed)?;
     let retargeter =
         robot_model::Retargeter::new(body.model(), robot_model::RetargetParams::default())?;
     let result = retargeter.retarget(&clip)?;

@@ -15,7 +15,7 @@ fn the_standing_sequence_initialises_and_tracks_the_hands_and_head() {
     config.filter.particles = 300;
     let body = UpperBody::paper().unwrap();
     let specs = sequences();
-    assert_eq!(specs.len(), 6);
+    assert_eq!(specs.len(), 8);
     let init = &specs[0];
     assert_eq!(init.name, "init");
     let s = run_sequence(&body, init, &config, &config.filter, item_seed(SEED, 0)).unwrap();

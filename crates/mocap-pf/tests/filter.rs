@@ -80,6 +80,7 @@ fn params(particles: usize) -> FilterParams {
         edge_spacing_px: 3.0,
         region_spacing_px: 4.0,
         velocity_factor: 0.0,
+        base_velocity_factor: 0.0,
         noise: NoiseParams::default(),
         prior: Prior {
             base_centre: Point3::new(2.2, 0.0, 0.93),
@@ -89,6 +90,8 @@ fn params(particles: usize) -> FilterParams {
         },
         entity_gate_m: None,
         gate_release_frames: 0,
+        guided_fraction: 0.0,
+        guided_step: 0.0,
     }
 }
 
@@ -402,4 +405,116 @@ fn a_depth_weight_below_one_lets_c_i_pull_less_along_the_viewing_ray() {
         weak.abs() < 0.005,
         "depth weight 0.2: {weak} m along the ray"
     );
+}
+
+/// `c_1` moved 15 cm forward (towards the cameras, −x) and up from the true left hand
+/// (elbow at 0.9 rad: the arm reaches it by straightening and raising), in frames ≥ 2.
+fn moved_c1(scene: &Scene) -> Point3<f64> {
+    scene.entities[0] + nalgebra::Vector3::new(-1.0, 0.0, 1.0).normalize() * 0.15
+}
+
+fn guided(particles: usize, fraction: f64) -> FilterParams {
+    let mut p = params(particles);
+    p.guided_fraction = fraction;
+    p.guided_step = 1.0;
+    p
+}
+
+#[test]
+fn the_guided_proposal_pulls_the_hand_onto_a_moved_c_1() {
+    let s = scene();
+    let target = moved_c1(&s);
+    let c1 = |t: usize| Some(if t < 2 { s.entities[0] } else { target });
+    let off = |fraction: f64| {
+        let est = run_with_c1(&s, guided(100, fraction), 5, c1);
+        (left_hand(&s, &est[4].mean) - target).norm()
+    };
+    // Three frames (2, 3, 4) after the move. Measured (seed 11; seeds 1, 2, 3, 99
+    // alike): without guidance the edge cue of the unmoved edge maps holds the hand,
+    // 14.5 cm from c_1 (14.0–14.5 cm over the seeds); with half the particles guided it
+    // is 2.2 mm away (1.0–2.2 mm).
+    let (plain, with_guide) = (off(0.0), off(0.5));
+    assert!(plain > 0.1, "unguided: {plain} m from c_1");
+    assert!(
+        with_guide < 0.5 * plain && with_guide < 0.03,
+        "guided {with_guide} m vs unguided {plain} m from c_1"
+    );
+}
+
+#[test]
+fn the_guided_proposal_does_not_depend_on_the_thread_count() {
+    let s = scene();
+    let target = moved_c1(&s);
+    let go = |threads: usize, fraction: f64| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        // 100 particles: four blocks of the prediction to spread over the threads.
+        pool.install(|| {
+            run_with_c1(&s, guided(100, fraction), 4, |t| {
+                Some(if t < 2 { s.entities[0] } else { target })
+            })
+        })
+    };
+    let one = go(1, 0.5);
+    assert_eq!(one, go(2, 0.5));
+    // The guided particles were there: without them the estimates differ.
+    assert_ne!(one, go(1, 0.0));
+}
+
+#[test]
+fn bad_guided_proposal_and_base_velocity_settings_are_rejected() {
+    let body = UpperBody::paper().unwrap();
+    for v in [-0.1, 1.1, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut p = params(10);
+        p.guided_fraction = v;
+        assert!(
+            matches!(
+                ParticleFilter::new(body.clone(), p, 1),
+                Err(Error::InvalidParameter {
+                    name: "guided_fraction",
+                    ..
+                })
+            ),
+            "guided_fraction {v}"
+        );
+        let mut p = params(10);
+        p.guided_step = v;
+        assert!(
+            matches!(
+                ParticleFilter::new(body.clone(), p, 1),
+                Err(Error::InvalidParameter {
+                    name: "guided_step",
+                    ..
+                })
+            ),
+            "guided_step {v}"
+        );
+    }
+    for v in [-0.5, f64::NAN, f64::INFINITY] {
+        let mut p = params(10);
+        p.base_velocity_factor = v;
+        assert!(
+            matches!(
+                ParticleFilter::new(body.clone(), p, 1),
+                Err(Error::InvalidParameter {
+                    name: "base_velocity_factor",
+                    ..
+                })
+            ),
+            "base_velocity_factor {v}"
+        );
+    }
+    // The ends of [0, 1] are allowed, as is a constant-velocity base.
+    for (fraction, step) in [(0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0)] {
+        let mut p = params(10);
+        p.guided_fraction = fraction;
+        p.guided_step = step;
+        p.base_velocity_factor = 1.0;
+        assert!(
+            ParticleFilter::new(body.clone(), p, 1).is_ok(),
+            "fraction {fraction}, step {step}"
+        );
+    }
 }

@@ -161,3 +161,83 @@ fn shapes_behind_the_camera_are_skipped_and_bad_input_is_an_error() {
     .unwrap();
     assert!(matches!(UpperBody::from_model(bare), Err(Error::Robot(_))));
 }
+
+/// A non-trivial configuration of the paper's model: base moved, yawed, pitched and
+/// rolled a little; both arms raised, rotated and bent (every value inside its limits).
+fn bent_arms(body: &UpperBody) -> Vec<f64> {
+    let mut q = body.model().neutral_configuration();
+    q[..6].copy_from_slice(&[1.2, -0.3, 0.95, 0.7, 0.1, -0.05]);
+    for (name, v) in [
+        ("l_shoulder_flex", 0.6),
+        ("l_shoulder_abd", 0.4),
+        ("l_shoulder_rot", 0.3),
+        ("l_elbow_flex", 1.1),
+        ("r_shoulder_flex", 1.2),
+        ("r_shoulder_abd", 0.2),
+        ("r_shoulder_rot", -0.5),
+        ("r_elbow_flex", 0.8),
+    ] {
+        q[body.model().dof_index(name).unwrap()] = v;
+    }
+    body.model().check_limits(&q).unwrap();
+    q
+}
+
+#[test]
+fn entity_jacobians_match_finite_differences_of_the_entities() {
+    let body = UpperBody::paper().unwrap();
+    let q = bent_arms(&body);
+    let mut ws = body.new_workspace();
+    body.pose(&q, &mut ws).unwrap();
+    let entities = body.entities(&ws).unwrap();
+    let mut jac = body.new_jacobian();
+    assert_eq!((jac.nrows(), jac.ncols()), (6, body.dof()));
+    // Known answer: central differences (f(q + h e_k) − f(q − h e_k)) / 2h, h = 1e-6,
+    // whose error (truncation O(h²) plus rounding ≈ 1e-16 m / 1e-6) is far below 1e-5.
+    let h = 1e-6;
+    let mut fd_ws = body.new_workspace();
+    let mut entity_at = |q: &[f64], i: usize| {
+        body.pose(q, &mut fd_ws).unwrap();
+        body.entities(&fd_ws).unwrap()[i]
+    };
+    for (i, entity) in entities.iter().enumerate() {
+        let f = body.entity_jacobian(&ws, i, &mut jac).unwrap();
+        assert!((f - entity).norm() < 1e-12, "entity {i}: {f} vs {entity}");
+        for k in 0..body.dof() {
+            let (mut plus, mut minus) = (q.clone(), q.clone());
+            plus[k] += h;
+            minus[k] -= h;
+            let fd = (entity_at(&plus, i) - entity_at(&minus, i)) / (2.0 * h);
+            for r in 0..3 {
+                assert!(
+                    (jac[(r, k)] - fd[r]).abs() < 1e-5,
+                    "entity {i}, dof {k}, row {r}: Jacobian {} vs finite difference {}",
+                    jac[(r, k)],
+                    fd[r]
+                );
+            }
+        }
+    }
+    // The comparison is not vacuous: the left hand moves with the left elbow (forearm
+    // ≈ 0.25 m plus half the hand: ≥ 5 cm/rad) and not at all with the right arm; the
+    // head (on the trunk, neck fixed) moves with the base yaw, not with either arm.
+    let col = |jac: &nalgebra::Matrix6xX<f64>, name: &str| {
+        let k = body.model().dof_index(name).unwrap();
+        jac.fixed_view::<3, 1>(0, k).norm()
+    };
+    body.entity_jacobian(&ws, 0, &mut jac).unwrap();
+    assert!(
+        col(&jac, "l_elbow_flex") > 0.05,
+        "{}",
+        col(&jac, "l_elbow_flex")
+    );
+    assert_eq!(col(&jac, "r_elbow_flex"), 0.0);
+    body.entity_jacobian(&ws, 2, &mut jac).unwrap();
+    assert!(jac.fixed_view::<3, 1>(0, 3).norm() > 0.01);
+    assert_eq!(col(&jac, "l_shoulder_flex"), 0.0);
+    // Entity indices are 0, 1 and 2 only.
+    assert!(matches!(
+        body.entity_jacobian(&ws, 3, &mut jac),
+        Err(Error::InvalidParameter { name: "entity", .. })
+    ));
+}

@@ -82,6 +82,24 @@ fn scripted_motions_do_what_their_names_say() {
                     let v = peak_speed(&l).max(peak_speed(&r));
                     assert!((2.0..6.0).contains(&v), "{name}: peak hand speed {v} m/s");
                 }
+                ScriptedMotion::Step => {
+                    // The pelvis walks 0.8–1.4 m at a peak of 0.8–1.5 m/s (the
+                    // min-jerk profile's peak is 1.875 × its mean speed) and the yaw
+                    // turns by at most 0.6 rad (plus the sway's 2°).
+                    let base: Vec<_> = qs
+                        .iter()
+                        .map(|q| nalgebra::Point3::new(q[0], q[1], q[2]))
+                        .collect();
+                    let moved = (base[149] - base[0]).norm();
+                    assert!((0.75..1.45).contains(&moved), "{name}: walked {moved} m");
+                    let v = peak_speed(&base);
+                    assert!(
+                        (0.75..1.6).contains(&v),
+                        "{name}: peak walking speed {v} m/s"
+                    );
+                    let turn = (qs[149][3] - qs[0][3]).abs();
+                    assert!(turn < 0.6 + 0.07, "{name}: turned {turn} rad");
+                }
             }
         }
     }
@@ -178,4 +196,60 @@ fn recorded_clips_retarget_onto_the_tracking_model_in_front_of_the_cameras() {
         nearest < e[0][2].x - 0.3,
         "no hand came towards the cameras: {nearest}"
     );
+}
+
+#[test]
+fn a_recorded_clip_at_half_speed_has_twice_the_frames_and_half_the_hand_speed() {
+    use mocap_pf::motion::{recorded_motion, recorded_motion_at_speed, RecordedMotion};
+    let body = UpperBody::paper().unwrap();
+    let place = Placement {
+        pelvis: [2.3, 0.0, 0.93],
+        yaw_rad: std::f64::consts::PI,
+    };
+    let (full, _) = recorded_motion(&body, RecordedMotion::Punch, &place, RATE).unwrap();
+    let (half, rms) =
+        recorded_motion_at_speed(&body, RecordedMotion::Punch, &place, RATE, 0.5).unwrap();
+    assert!(
+        rms < 0.025,
+        "punch at half speed retargeted with {rms} m RMS"
+    );
+    // The clip of duration D resampled at r Hz has floor(D r) + 1 frames, so at 2r it
+    // has 2 (n − 1) + 1 or 2 (n − 1) + 2 (measured: 54 and 107 frames).
+    let n = full.len();
+    assert!(
+        (2 * n - 1..=2 * n).contains(&half.len()),
+        "{n} frames at speed 1, {} at speed 0.5",
+        half.len()
+    );
+    // Both resamplings start at t = 0, the clip's first frame, and the retargeting of
+    // frame 0 does not depend on later frames (measured: identical).
+    let first = full[0]
+        .iter()
+        .zip(&half[0])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(first < 1e-9, "first frames differ by {first}");
+    // Every motion half as fast: each hand's peak speed at 25 Hz about halves
+    // (measured: left 3.93 → 2.24 m/s, ratio 0.57; right 8.39 → 4.23 m/s, ratio 0.50;
+    // not exactly 0.5 because the retargeting and the 40 ms differences smooth the
+    // short peaks differently).
+    let (e_full, e_half) = (entities(&body, &full), entities(&body, &half));
+    for (i, hand) in [(0, "left"), (1, "right")] {
+        let track = |e: &[[Point3<f64>; 3]]| e.iter().map(|f| f[i]).collect::<Vec<_>>();
+        let (v_full, v_half) = (peak_speed(&track(&e_full)), peak_speed(&track(&e_half)));
+        let ratio = v_half / v_full;
+        assert!(
+            (0.35..0.65).contains(&ratio),
+            "{hand} hand: peak {v_full} m/s at speed 1, {v_half} m/s at 0.5 (ratio {ratio})"
+        );
+    }
+    for speed in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            matches!(
+                recorded_motion_at_speed(&body, RecordedMotion::Punch, &place, RATE, speed),
+                Err(Error::InvalidParameter { name: "speed", .. })
+            ),
+            "speed {speed}"
+        );
+    }
 }
