@@ -4,14 +4,20 @@
 //! configuration it came from one frame earlier, for the motion model.
 //!
 //! **One frame** ([`ParticleFilter::step`]):
+//! 0. *Validation gate* (an extension; `None` turns it off): an observed `c_i` far from the
+//!    previous estimate's `f_i` is treated as missing for a few frames
+//!    ([`FilterParams::entity_gate_m`]).
 //! 1. *Resampling* (§II): `N` particles are drawn from the previous generation with
 //!    probability proportional to their weights (systematic resampling: one uniform
 //!    number per frame, so the draw is deterministic and `O(N)`).
 //! 2. *Prediction*: the first-order linear motion model `s' = s + k_v (s − s_prev)`
-//!    (separate `k_v` for the base and the arms) plus Gaussian noise `a_t σ_j` per DOF `j`, clamped to the joint limits. The noise
-//!    is *adaptive*: `a_t = clamp(ω e_{t−1}, a_min, a_max)`, where `e_{t−1}` is the edge
-//!    error of the previous frame's best particle (`∈ [0, 1]`, [`crate::cues`]) — more
-//!    noise while the model does not match the images, less once it does (§II).
+//!    (separate `k_v` for the base and the arms) plus Gaussian noise `a_t σ_j` per DOF
+//!    `j`, clamped to the joint limits. The noise is *adaptive*:
+//!    `a_t = clamp(ω e_{t−1}, a_min, a_max)`, where `e_{t−1}` is the edge error of the
+//!    previous frame's best particle (`∈ [0, 1]`, [`crate::cues`]) — more noise while the
+//!    model does not match the images, less once it does (§II). Optionally (an
+//!    extension; 0 turns it off) a fraction of the particles then steps towards the
+//!    observed blobs ([`FilterParams::guided_fraction`]).
 //! 3. *Weighting* (§III-D): `ln π_i = Σ_views ln p_g + ln p_d (+ Σ_views ln p_r)`, i.e.
 //!    the product of the edge cue in both images (implicit stereo), the 3-D distance cue
 //!    on the triangulated hands and head (explicit stereo) and, optionally, the region
