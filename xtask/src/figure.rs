@@ -70,17 +70,22 @@ fn padded_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     }
 }
 
+/// Fails unless `name` is a non-empty file-safe stem (ASCII letters, digits, `-`, `_`).
+fn check_name(kind: &str, name: &str) -> Result<()> {
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        bail!("{kind} name {name:?} is not file-safe");
+    }
+    Ok(())
+}
+
 impl Figure {
     /// Checks that the figure has a file-safe name and at least one point, all finite.
     pub fn check(&self) -> Result<()> {
-        if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-        {
-            bail!("figure name {:?} is not file-safe", self.name);
-        }
+        check_name("figure", &self.name)?;
         if self.series.iter().all(|s| s.points.is_empty()) {
             bail!("figure {:?} has no data", self.name);
         }
@@ -206,14 +211,7 @@ fn colormap(u: f64) -> RGBColor {
 impl HeatMap {
     /// Checks the name, the grid and that every value is finite.
     pub fn check(&self) -> Result<()> {
-        if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-        {
-            bail!("heat map name {:?} is not file-safe", self.name);
-        }
+        check_name("heat map", &self.name)?;
         if self.xs.len() < 2 || self.ys.len() < 2 {
             bail!("heat map {:?} needs at least a 2 × 2 grid", self.name);
         }
@@ -328,14 +326,7 @@ pub struct RgbImageFig {
 impl RgbImageFig {
     /// Checks the name and that the samples fill the picture.
     pub fn check(&self) -> Result<()> {
-        if self.name.is_empty()
-            || !self
-                .name
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-        {
-            bail!("image name {:?} is not file-safe", self.name);
-        }
+        check_name("image", &self.name)?;
         if self.width == 0 || self.height == 0 {
             bail!("image {:?} is empty", self.name);
         }
