@@ -48,6 +48,13 @@ impl<'a> MapRef<'a> {
             value: width as f64 * height as f64,
             reason: "width · height overflows",
         })?;
+        if width > i32::MAX as usize || height > i32::MAX as usize {
+            return Err(Error::InvalidParameter {
+                name: "cue map size",
+                value: width.max(height) as f64,
+                reason: "width and height must be below 2^31",
+            });
+        }
         if data.len() != expected {
             return Err(Error::DimensionMismatch {
                 what: "cue map data",
@@ -72,12 +79,14 @@ impl<'a> MapRef<'a> {
     #[inline]
     pub fn at(&self, p: &Point2<f64>) -> f32 {
         // Round half up; `as` saturates, and NaN becomes 0 — so test the range first.
+        // In range, the conversion through `i32` is exact ([`MapRef::new`] bounds the
+        // size) and cheaper than a direct `as usize` (no unsigned fix-up).
         let (x, y) = (p.x + 0.5, p.y + 0.5);
         if !(x >= 0.0 && y >= 0.0 && x < self.width as f64 && y < self.height as f64) {
             return 0.0;
         }
         self.data
-            .get(y as usize * self.width + x as usize)
+            .get((y as i32 as usize) * self.width + x as i32 as usize)
             .copied()
             .unwrap_or(0.0)
     }

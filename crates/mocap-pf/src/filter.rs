@@ -40,7 +40,7 @@
 //! says so ([`Estimate::reinitialised`]).
 
 use crate::cues::{
-    distance_sum, distance_sum_along_rays, edge_error, region_error, CueParams, EdgeForm, MapRef,
+    distance_sum, distance_sum_along_rays, region_error, CueParams, EdgeForm, MapRef,
 };
 use crate::error::{Error, Result};
 use crate::model::{CameraView, ModelWorkspace, UpperBody};
@@ -781,13 +781,15 @@ fn log_likelihood(
     if cues.edge || cues.region {
         for v in obs.views {
             if cues.edge {
-                if body
-                    .project_edges(v.view, params.edge_spacing_px, ws)
-                    .is_err()
-                {
+                let Ok(e) = body.edge_error(
+                    v.view,
+                    params.edge_spacing_px,
+                    &v.gradient,
+                    params.cues.edge_form,
+                    ws,
+                ) else {
                     return (f64::NEG_INFINITY, 1.0);
-                }
-                let e = edge_error(&v.gradient, ws.edges(), params.cues.edge_form);
+                };
                 edge_sum += e;
                 ln += params.cues.ln_edge(e);
             }

@@ -23,7 +23,8 @@
 //! - a sphere: the circle of radius `f·r/z` about the projected centre (the exact
 //!   outline is an ellipse; the error is below 1 % of the radius within 8° of the
 //!   optical axis);
-//! - a box: the convex hull of its eight projected corners.
+//! - a box: the outline of its projection (the boundary of the convex hull of its eight
+//!   projected corners), found as the edges between faces towards and away from the eye.
 //!
 //! Self-occlusion is not resolved (as in Deutscher et al. 2000 and the paper): edges of
 //! a limb behind the trunk are still sampled. Shapes with a point behind or too close to
@@ -32,6 +33,7 @@
 //! Everything per particle is allocation-free: a [`ModelWorkspace`] holds the kinematic
 //! state, the shape poses and the edge sample buffer.
 
+use crate::cues::{EdgeForm, MapRef};
 use crate::error::{Error, Result};
 use nalgebra::{Isometry3, Point2, Point3, Vector2, Vector3};
 use oac_core::Camera;
@@ -399,21 +401,58 @@ impl UpperBody {
         spacing_px: f64,
         ws: &mut ModelWorkspace,
     ) -> Result<usize> {
-        if !(spacing_px.is_finite() && spacing_px >= 0.25) {
-            return Err(Error::InvalidParameter {
-                name: "spacing_px",
-                value: spacing_px,
-                reason: "must be finite and at least 0.25 px",
-            });
-        }
-        let ModelWorkspace {
-            poses,
-            edges,
-            corners,
-            hull,
-            ..
-        } = ws;
+        check_spacing(spacing_px)?;
+        let ModelWorkspace { poses, edges, .. } = ws;
         edges.clear();
+        self.for_each_edge_sample(view, spacing_px, poses, |p| edges.push(p));
+        Ok(edges.len())
+    }
+
+    /// The edge cue's error of `view` for the posed model (last [`UpperBody::pose`]):
+    /// [`crate::cues::edge_error`] of the samples [`UpperBody::project_edges`] would
+    /// give, computed as they are drawn, without storing them (the filter's hot path;
+    /// the same value to the bit).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless `spacing_px` is finite and ≥ 0.25.
+    pub fn edge_error(
+        &self,
+        view: &CameraView,
+        spacing_px: f64,
+        map: &MapRef<'_>,
+        form: EdgeForm,
+        ws: &ModelWorkspace,
+    ) -> Result<f64> {
+        check_spacing(spacing_px)?;
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        match form {
+            EdgeForm::Ssd => self.for_each_edge_sample(view, spacing_px, &ws.poses, |p| {
+                let d = 1.0 - f64::from(map.at(&p));
+                sum += d * d;
+                count += 1;
+            }),
+            EdgeForm::Sad => self.for_each_edge_sample(view, spacing_px, &ws.poses, |p| {
+                sum += f64::from(map.at(&p));
+                count += 1;
+            }),
+        }
+        Ok(match (count, form) {
+            (0, _) => 1.0,
+            (m, EdgeForm::Ssd) => sum / m as f64,
+            (m, EdgeForm::Sad) => 1.0 - sum / m as f64,
+        })
+    }
+
+    /// Calls `out` with every edge sample of the posed shapes in `view` (module docs), in
+    /// the order of [`UpperBody::project_edges`].
+    #[inline]
+    fn for_each_edge_sample(
+        &self,
+        view: &CameraView,
+        spacing_px: f64,
+        poses: &ShapePoses,
+        mut out: impl FnMut(Point2<f64>),
+    ) {
         for &(shape, outline) in &self.outlines {
             let Some(world_from_local) = poses.world_from_local().get(shape) else {
                 continue;
@@ -426,7 +465,7 @@ impl UpperBody {
                 } => match capsule_image(view, &camera_from_local, half_height, radius) {
                     None => {}
                     Some(CapsuleImage::EndOn { centre, radius }) => {
-                        sample_circle(centre, radius, spacing_px, edges);
+                        sample_circle(centre, radius, spacing_px, &mut out);
                     }
                     Some(CapsuleImage::Side {
                         pa,
@@ -438,28 +477,21 @@ impl UpperBody {
                         for side in [1.0, -1.0] {
                             let p0 = pa + normal * (side * ra);
                             let p1 = pb + normal * (side * rb);
-                            sample_segment(p0, p1, spacing_px, edges);
+                            sample_segment(p0, p1, spacing_px, &mut out);
                         }
                     }
                 },
                 Outline::Sphere { radius } => {
                     let c = camera_from_local * Point3::origin();
                     if let Some(pc) = view.pixel_of_camera_point(&c) {
-                        sample_circle(pc, view.projected_radius(radius, c.z), spacing_px, edges);
+                        sample_circle(pc, view.projected_radius(radius, c.z), spacing_px, &mut out);
                     }
                 }
                 Outline::Box { half_extents: h } => {
-                    if !box_hull(view, &camera_from_local, &h, corners, hull) {
-                        continue;
-                    }
-                    for k in 0..hull.len() {
-                        let (p0, p1) = (hull[k], hull[(k + 1) % hull.len()]);
-                        sample_segment(p0, p1, spacing_px, edges);
-                    }
+                    box_silhouette(view, &camera_from_local, &h, spacing_px, &mut out);
                 }
             }
         }
-        Ok(edges.len())
     }
 
     /// Samples the interior of every projected shape (the body regions of the region
@@ -477,13 +509,7 @@ impl UpperBody {
         ws: &mut ModelWorkspace,
         out: &mut Vec<Point2<f64>>,
     ) -> Result<usize> {
-        if !(spacing_px.is_finite() && spacing_px >= 0.25) {
-            return Err(Error::InvalidParameter {
-                name: "spacing_px",
-                value: spacing_px,
-                reason: "must be finite and at least 0.25 px",
-            });
-        }
+        check_spacing(spacing_px)?;
         out.clear();
         let ModelWorkspace {
             poses,
@@ -570,6 +596,19 @@ impl UpperBody {
     }
 }
 
+/// The sample spacing check of [`UpperBody::project_edges`] and its kin.
+fn check_spacing(spacing_px: f64) -> Result<()> {
+    if spacing_px.is_finite() && spacing_px >= 0.25 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "spacing_px",
+            value: spacing_px,
+            reason: "must be finite and at least 0.25 px",
+        })
+    }
+}
+
 /// The image of a capsule (module docs).
 enum CapsuleImage {
     /// The projected axis `pa → pb`, its unit normal and the projected radii at its ends.
@@ -637,6 +676,59 @@ fn box_hull(
     true
 }
 
+/// Samples the silhouette of a box (its projected outline, the boundary of the convex
+/// hull of its eight projected corners) every `spacing` px into `out`; nothing if a
+/// corner is nearer than the view's `z_min` or the eye is inside the box.
+///
+/// For a convex polyhedron the silhouette edges are exactly the edges between a face
+/// that faces the eye and one that faces away; with the box centre `t` and unit axes
+/// `r_i` in the camera frame, face `±i` faces the eye iff `±(r_i · t) + h_i < 0`. This
+/// needs neither a sort nor a hull (the hull of [`box_hull`] gives the same outline).
+fn box_silhouette(
+    view: &CameraView,
+    camera_from_local: &Isometry3<f64>,
+    h: &Vector3<f64>,
+    spacing: f64,
+    out: &mut impl FnMut(Point2<f64>),
+) {
+    let r = camera_from_local.rotation.to_rotation_matrix().into_inner();
+    let t = camera_from_local.translation.vector;
+    let axes = [
+        r.column(0).into_owned() * h.x,
+        r.column(1).into_owned() * h.y,
+        r.column(2).into_owned() * h.z,
+    ];
+    let mut px = [Point2::origin(); 8];
+    for (k, slot) in px.iter_mut().enumerate() {
+        let s = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+        let c = Point3::from(t + axes[0] * s(1) + axes[1] * s(2) + axes[2] * s(4));
+        match view.pixel_of_camera_point(&c) {
+            Some(p) => *slot = p,
+            None => return,
+        }
+    }
+    // front[i][0]: face −i faces the eye; front[i][1]: face +i.
+    let hs = [h.x, h.y, h.z];
+    let mut front = [[false; 2]; 3];
+    for i in 0..3 {
+        let d = r.column(i).dot(&t);
+        front[i] = [d > hs[i], d < -hs[i]];
+    }
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for sb in 0..2 {
+            for sc in 0..2 {
+                if front[b][sb] == front[c][sc] {
+                    continue;
+                }
+                // The edge along axis a at side sb of axis b and sc of axis c.
+                let base = (sb << b) | (sc << c);
+                sample_segment(px[base], px[base | (1 << a)], spacing, out);
+            }
+        }
+    }
+}
+
 /// Grid points every `spacing` px inside a disc (at least its centre).
 fn sample_disc(c: Point2<f64>, r: f64, spacing: f64, out: &mut Vec<Point2<f64>>) {
     let n = (r / spacing).floor() as i64;
@@ -677,24 +769,33 @@ fn inside_convex(hull: &[Point2<f64>], p: &Point2<f64>) -> bool {
 
 /// Points every `spacing` px along `p0 → p1`, at the centres of equal steps (at least
 /// one point).
-fn sample_segment(p0: Point2<f64>, p1: Point2<f64>, spacing: f64, out: &mut Vec<Point2<f64>>) {
+fn sample_segment(
+    p0: Point2<f64>,
+    p1: Point2<f64>,
+    spacing: f64,
+    out: &mut impl FnMut(Point2<f64>),
+) {
     let d = p1 - p0;
-    let n = ((d.norm() / spacing).round() as usize).max(1);
+    // `+ 0.5` and truncation round a non-negative length without a libm call.
+    let n = ((d.norm() / spacing + 0.5) as usize).max(1);
     let step = d / n as f64;
     let mut p = p0 + step * 0.5;
     for _ in 0..n {
-        out.push(p);
+        out(p);
         p += step;
     }
 }
 
 /// Points every `spacing` px round a circle (at least 8).
-fn sample_circle(c: Point2<f64>, r: f64, spacing: f64, out: &mut Vec<Point2<f64>>) {
-    let n = ((std::f64::consts::TAU * r / spacing).round() as usize).max(8);
-    let step = std::f64::consts::TAU / n as f64;
-    for k in 0..n {
-        let (s, co) = (k as f64 * step).sin_cos();
-        out.push(Point2::new(c.x + r * co, c.y + r * s));
+fn sample_circle(c: Point2<f64>, r: f64, spacing: f64, out: &mut impl FnMut(Point2<f64>)) {
+    let n = ((std::f64::consts::TAU * r / spacing + 0.5) as usize).max(8);
+    // One sin_cos, then rotation by the step angle (the accumulated rounding error is
+    // ~n·1e-16 of r, far below a pixel).
+    let (ds, dc) = (std::f64::consts::TAU / n as f64).sin_cos();
+    let (mut co, mut s) = (r, 0.0);
+    for _ in 0..n {
+        out(Point2::new(c.x + co, c.y + s));
+        (co, s) = (co * dc - s * ds, co * ds + s * dc);
     }
 }
 

@@ -103,6 +103,11 @@ fn bad_maps_and_widths_are_errors() {
         MapRef::new(&d, 0, 4),
         Err(Error::Degenerate { .. })
     ));
+    // Sizes of 2^31 and more are refused before the data length is looked at.
+    assert!(matches!(
+        MapRef::new(&d, 1 << 31, 1),
+        Err(Error::InvalidParameter { .. })
+    ));
     let mut p = CueParams {
         sigma_g: 0.5,
         sigma_r: 0.5,

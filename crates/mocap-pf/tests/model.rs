@@ -241,3 +241,132 @@ fn entity_jacobians_match_finite_differences_of_the_entities() {
         Err(Error::InvalidParameter { name: "entity", .. })
     ));
 }
+
+/// The convex hull (counter-clockwise, Andrew's monotone chain) of `points`.
+fn hull_of(mut points: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
+    points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: Point2<f64>, a: Point2<f64>, b: Point2<f64>| {
+        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    };
+    let mut hull: Vec<Point2<f64>> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let ordered: Vec<_> = if pass == 0 {
+            points.clone()
+        } else {
+            points.iter().rev().copied().collect()
+        };
+        for p in ordered {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Distance from `p` to the segment `a → b`.
+fn segment_distance(p: Point2<f64>, a: Point2<f64>, b: Point2<f64>) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+    (p - (a + d * t)).norm()
+}
+
+#[test]
+fn a_turned_box_projects_to_the_outline_of_its_corners_hull() {
+    // Known answer: the outline of a convex body's projection is the boundary of the
+    // convex hull of its projected corners. For boxes turned every which way (and seen
+    // from close by, where perspective matters), every sample lies on that boundary, and
+    // the samples cover it: their number is the hull's perimeter over the spacing, to
+    // within one per outline edge.
+    let view = CameraView::new(&camera(), 0.05).unwrap();
+    let (hx, hy, hz) = (0.1, 0.16, 0.05);
+    let spacing = 1.0;
+    for (k, rpy) in [
+        [0.0, 0.0, 0.0],
+        [0.3, -0.2, 0.1],
+        [1.2, 0.7, -0.4],
+        [-0.9, 1.4, 2.5],
+        [0.0, 1.5707963, 0.0],
+        [2.8, -0.3, 1.1],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let cube = single_shape(
+            &format!(r#"<box size="{} {} {}"/>"#, 2.0 * hx, 2.0 * hy, 2.0 * hz),
+            &format!("{} {} {}", rpy[0], rpy[1], rpy[2]),
+        );
+        let t = nalgebra::Vector3::new(0.05 * k as f64 - 0.1, 0.03, 0.6 + 0.1 * k as f64);
+        let mut ws = cube.new_workspace();
+        cube.pose(&at(t.x, t.y, t.z), &mut ws).unwrap();
+        cube.project_edges(&view, spacing, &mut ws).unwrap();
+        let r = nalgebra::Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]);
+        let mut corners = Vec::new();
+        for c in 0..8 {
+            let s = |bit: usize| if c & bit == 0 { -1.0 } else { 1.0 };
+            let p = r * nalgebra::Vector3::new(s(1) * hx, s(2) * hy, s(4) * hz) + t;
+            corners.push(Point2::new(
+                320.0 + 500.0 * p.x / p.z,
+                240.0 + 500.0 * p.y / p.z,
+            ));
+        }
+        let hull = hull_of(corners);
+        let ring = || (0..hull.len()).map(|i| (hull[i], hull[(i + 1) % hull.len()]));
+        for p in ws.edges() {
+            let d = ring()
+                .map(|(a, b)| segment_distance(*p, a, b))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-6, "box {k}: sample {p} is {d} px off the hull");
+        }
+        let perimeter: f64 = ring().map(|(a, b)| (b - a).norm()).sum();
+        let n = ws.edges().len() as f64;
+        assert!(
+            (n - perimeter / spacing).abs() <= hull.len() as f64,
+            "box {k}: {n} samples for a {perimeter:.1} px outline"
+        );
+    }
+}
+
+#[test]
+fn the_fused_edge_error_equals_the_edge_cue_of_the_projected_samples() {
+    use mocap_pf::cues::{edge_error, EdgeForm, MapRef};
+    let body = UpperBody::paper().unwrap();
+    let q = bent_arms(&body);
+    let k = Intrinsics::new(300.0, 300.0, 160.0, 120.0).unwrap();
+    // A camera 2.7 m behind the base along the world x, looking along +x (camera x =
+    // world −y, camera y = world −z).
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        0.0, 0.0, 1.0, //
+        -1.0, 0.0, 0.0, //
+        0.0, -1.0, 0.0,
+    ));
+    let pose = Isometry3::from_parts(
+        nalgebra::Translation3::new(-1.5, -0.3, 1.2),
+        nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+    );
+    let view = CameraView::new(&Camera::new(k, 320, 240, pose).unwrap(), 0.1).unwrap();
+    // A map with values that differ from pixel to pixel.
+    let map: Vec<f32> = (0..320 * 240)
+        .map(|i| ((i * 7919) % 1000) as f32 / 999.0)
+        .collect();
+    let map = MapRef::new(&map, 320, 240).unwrap();
+    let mut ws = body.new_workspace();
+    body.pose(&q, &mut ws).unwrap();
+    let n = body.project_edges(&view, 3.0, &mut ws).unwrap();
+    assert!(n > 100, "the body is in view ({n} samples)");
+    for form in [EdgeForm::Sad, EdgeForm::Ssd] {
+        let fused = body.edge_error(&view, 3.0, &map, form, &ws).unwrap();
+        let stored = edge_error(&map, ws.edges(), form);
+        assert_eq!(fused.to_bits(), stored.to_bits(), "{form:?}");
+        assert!(fused > 0.0 && fused < 1.0);
+    }
+    assert!(matches!(
+        body.edge_error(&view, f64::NAN, &map, EdgeForm::Sad, &ws),
+        Err(Error::InvalidParameter { .. })
+    ));
+}
