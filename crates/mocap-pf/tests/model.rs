@@ -291,7 +291,7 @@ fn a_turned_box_projects_to_the_outline_of_its_corners_hull() {
         [0.3, -0.2, 0.1],
         [1.2, 0.7, -0.4],
         [-0.9, 1.4, 2.5],
-        [0.0, 1.5707963, 0.0],
+        [0.0, std::f64::consts::FRAC_PI_2, 0.0],
         [2.8, -0.3, 1.1],
     ]
     .iter()
