@@ -27,6 +27,8 @@ use std::time::Instant;
 const PAPER_FPS: f64 = 15.0;
 /// Particles of the timing runs (Table I), in quick mode too.
 const TIMING_PARTICLES: usize = 1000;
+/// Timing runs per configuration (Table I reports the fastest, stage by stage).
+const TIMING_REPEATS: usize = 3;
 /// The sequence of the timing runs.
 const TIMING_SEQUENCE: &str = "waving";
 /// Seed of the cue study (as `examples/cue_study.rs`).
@@ -150,9 +152,25 @@ impl StageRow {
         }
     }
 
-    fn total(&self) -> f64 {
-        self.smoothing + self.hsv + self.segmentation + self.gradient + self.blobs + self.filter
+    /// The image pipeline's work on both images (ms per frame).
+    fn pipeline(&self) -> f64 {
+        self.smoothing + self.hsv + self.segmentation + self.gradient
     }
+}
+
+/// Stage by stage, the faster of two timings of the same sequence.
+fn fastest(a: &Timings, b: &Timings) -> Timings {
+    let (p, q) = (&a.pipeline, &b.pipeline);
+    let mut out = *a;
+    out.pipeline.smoothing_s = p.smoothing_s.min(q.smoothing_s);
+    out.pipeline.hsv_s = p.hsv_s.min(q.hsv_s);
+    out.pipeline.segmentation_s = p.segmentation_s.min(q.segmentation_s);
+    out.pipeline.gradient_s = p.gradient_s.min(q.gradient_s);
+    out.pipeline.gradient_map_s = p.gradient_map_s.min(q.gradient_map_s);
+    out.pipeline_wall_s = a.pipeline_wall_s.min(b.pipeline_wall_s);
+    out.blobs_s = a.blobs_s.min(b.blobs_s);
+    out.filter_s = a.filter_s.min(b.filter_s);
+    out
 }
 
 /// `count` frames evenly spaced over `first..=last`.
@@ -386,15 +404,46 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let mut timing_params = config.filter.clone();
     timing_params.particles = TIMING_PARTICLES;
     let timing_seed = seeds[timing_k];
-    let one_core = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()?
-        .install(|| track_prepared(&body, timing_seq, &config, &timing_params, timing_seed))?;
-    let all_cores = track_prepared(&body, timing_seq, &config, &timing_params, timing_seed)?;
+    let timing_spec = specs
+        .get(timing_k)
+        .ok_or_else(|| anyhow!("no spec for `{TIMING_SEQUENCE}`"))?;
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    // The machine's speed varies by up to 2× from minute to minute (shared host), so
+    // each figure is the best of TIMING_REPEATS alternating runs, stage by stage; the
+    // repeats after the first prepare the sequence again, to re-time the pipeline and
+    // the blobs.
+    let (mut one_core, mut all_cores): (Option<SequenceResult>, Option<SequenceResult>) =
+        (None, None);
+    let mut thread_independent = true;
+    for repeat in 0..TIMING_REPEATS {
+        let again;
+        let seq = if repeat == 0 {
+            timing_seq
+        } else {
+            again = prepare_sequence(&body, timing_spec, &config, timing_seed, false)?;
+            &again
+        };
+        let r1 =
+            single.install(|| track_prepared(&body, seq, &config, &timing_params, timing_seed))?;
+        let rk = track_prepared(&body, seq, &config, &timing_params, timing_seed)?;
+        // The filter's draws depend on (seed, frame, particle) only, so both runs must
+        // give the same estimates (CONVENTIONS.md: results identical for any thread
+        // count).
+        thread_independent &= r1.estimates == rk.estimates;
+        for (best, r) in [(&mut one_core, r1), (&mut all_cores, rk)] {
+            *best = Some(match best.take() {
+                None => r,
+                Some(mut b) => {
+                    b.timings = fastest(&b.timings, &r.timings);
+                    b
+                }
+            });
+        }
+    }
+    let (one_core, all_cores) = one_core
+        .zip(all_cores)
+        .ok_or_else(|| anyhow!("no timing runs"))?;
     let threads = rayon::current_num_threads();
-    // The filter's draws depend on (seed, frame, particle) only, so both runs must give
-    // the same estimates (CONVENTIONS.md: results identical for any thread count).
-    let thread_independent = one_core.estimates == all_cores.estimates;
     if !thread_independent {
         notes.push(format!(
             "WARNING: the `{TIMING_SEQUENCE}` estimates with 1 and {threads} threads differ: the filter's result depends on the thread count."
@@ -406,7 +455,8 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         StageRow::of(&all_cores.timings),
     );
     let fps1 = 1.0 / one_core.timings.per_frame_s();
-    let fpsk = 1.0 / all_cores.timings.per_frame_s();
+    // On all cores the left and right images go through the pipeline concurrently.
+    let fpsk = 1.0 / all_cores.timings.per_frame_parallel_s();
     metrics.insert(
         "fps_n1000_1core".into(),
         timing(fps1, Some(PAPER_FPS), "Hz", Better::Higher),
@@ -429,12 +479,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     );
     metrics.insert(
         "pipeline_ms_per_pair".into(),
-        timing(
-            row1.smoothing + row1.hsv + row1.segmentation + row1.gradient,
-            None,
-            "ms",
-            Better::Lower,
-        ),
+        timing(row1.pipeline(), None, "ms", Better::Lower),
     );
     metrics.insert(
         "blobs_ms_per_pair".into(),
@@ -467,12 +512,17 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             rowk.blobs,
         ),
         stage("particle filter (N = 1000)", row1.filter, rowk.filter),
+        stage(
+            "image pipeline wall time (left ∥ right on all cores)",
+            row1.pipeline(),
+            ms_per_frame(all_cores.timings.pipeline_wall_s, all_cores.timings.frames),
+        ),
     ];
     table1_rows.push(vec![
         "total".into(),
         format!("{:.1}", 1000.0 / PAPER_FPS),
-        format!("{:.2}", row1.total()),
-        format!("{:.2}", rowk.total()),
+        format!("{:.2}", 1000.0 * one_core.timings.per_frame_s()),
+        format!("{:.2}", 1000.0 * all_cores.timings.per_frame_parallel_s()),
     ]);
     table1_rows.push(vec![
         "frame rate (Hz)".into(),
@@ -772,7 +822,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         ),
         "The paper reports no numeric accuracy (only screenshots, Figs. 4 and 5), so no error metric has a paper value; the only paper figure is the frame rate, 15 Hz with N = 1000 on a 3 GHz CPU. Our copy of the paper has Table I's caption but not its per-stage numbers, so the stage rows have no paper column.".to_string(),
         format!(
-            "Table I: the `{TIMING_SEQUENCE}` sequence tracked with N = {TIMING_PARTICLES} (also in --quick) in a one-thread rayon pool and in the default pool ({threads} threads). The image pipeline and the blob stage are single-threaded and measured once, in the preparation; only the particle filter differs between the columns. Frame rate = 1 / (pipeline + blobs + filter per frame); rendering is not counted. Timings are not checked (machines are noisy)."
+            "Table I: the `{TIMING_SEQUENCE}` sequence tracked with N = {TIMING_PARTICLES} (also in --quick) in a one-thread rayon pool and in the default pool ({threads} threads). Every figure is the fastest of {TIMING_REPEATS} alternating runs, stage by stage (the sequence is prepared again for each repeat, to re-time the pipeline and the blobs). The stage rows are the work; with all cores the left and right images go through the pipeline concurrently (`rayon::join`), so that column's total uses the pipeline's wall time (second-last row). The blob stage is single-threaded. Frame rate = 1 / (pipeline + blobs + filter per frame); rendering is not counted. Timings are not checked (machines are noisy)."
         ),
         "Cue ablation: the same prepared observations (images, gradient maps, blobs) and filter seeds for every cue set; edge + distance is the protocol's run. The region cue reads the shirt mask along the model's interior samples (eq. 1).".to_string(),
         format!(

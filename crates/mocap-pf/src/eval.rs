@@ -252,8 +252,11 @@ impl EvalConfig {
 /// Time spent per stage over a sequence (Table I).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct Timings {
-    /// The image pipeline's stages, both images.
+    /// The image pipeline's stages, both images (the work: the sum over the two).
     pub pipeline: StageTimingsSerde,
+    /// Wall time of the image pipeline with the two images processed concurrently
+    /// (`rayon::join`; on one thread, the same as the work).
+    pub pipeline_wall_s: f64,
     /// Skin blobs: extraction, tracking, matching, triangulation.
     pub blobs_s: f64,
     /// The particle filter.
@@ -294,9 +297,16 @@ impl StageTimingsSerde {
 }
 
 impl Timings {
-    /// Tracking time per frame (s): pipeline, blobs and filter.
+    /// Tracking time per frame (s) on one core: the pipeline's work on both images,
+    /// blobs and filter.
     pub fn per_frame_s(&self) -> f64 {
         (self.pipeline.total_s() + self.blobs_s + self.filter_s) / self.frames.max(1) as f64
+    }
+
+    /// Tracking time per frame (s) with the two images' pipelines run concurrently
+    /// ([`Timings::pipeline_wall_s`]), blobs and filter.
+    pub fn per_frame_parallel_s(&self) -> f64 {
+        (self.pipeline_wall_s + self.blobs_s + self.filter_s) / self.frames.max(1) as f64
     }
 }
 
@@ -495,8 +505,13 @@ pub fn prepare_sequence(
     let mut frames = Vec::with_capacity(qs.len());
     for (k, q) in qs.into_iter().enumerate() {
         sim.render(&q, k as u64, &mut left, &mut right)?;
-        for (pipe, img) in pipes.iter_mut().zip([&left, &right]) {
-            pipe.process(img)?;
+        let t = Instant::now();
+        let [pipe_l, pipe_r] = &mut pipes;
+        let (done_l, done_r) = rayon::join(|| pipe_l.process(&left), || pipe_r.process(&right));
+        done_l?;
+        done_r?;
+        timings.pipeline_wall_s += t.elapsed().as_secs_f64();
+        for pipe in &pipes {
             timings.pipeline.add(&pipe.timings());
         }
         let t = Instant::now();

@@ -480,22 +480,28 @@ fn floor_near_integer(x: f32) -> u32 {
 /// HSV of one RGB pixel in OpenCV's 8-bit convention; see [`rgb_to_hsv`] for the formulas.
 #[inline(always)]
 pub fn hsv_of_rgb(rgb: [u8; 3]) -> [u8; 3] {
+    // Every intermediate is below 2^19 in magnitude (channels ≤ 255), so the wrapping
+    // operations never wrap: they only spare the overflow checks of builds with
+    // `overflow-checks` (the tests' and xtask's profile), which made this 2.6× slower.
     let [r, g, b] = rgb.map(i32::from);
     let v = r.max(g).max(b);
-    let diff = v - r.min(g).min(b);
+    let diff = v.wrapping_sub(r.min(g).min(b));
+    let (add, sub, mul) = (i32::wrapping_add, i32::wrapping_sub, i32::wrapping_mul);
     // Branch-free sector choice (R wins ties, then G), as OpenCV does: on noisy pixels a
     // branch would be mispredicted half of the time.
     let is_r = -i32::from(v == r);
     let is_g = -i32::from(v == g) & !is_r;
-    let num =
-        (is_r & (g - b)) | (is_g & (b - r + 2 * diff)) | (!(is_r | is_g) & (r - g + 4 * diff));
+    let num = (is_r & sub(g, b))
+        | (is_g & add(sub(b, r), mul(2, diff)))
+        | (!(is_r | is_g) & add(sub(r, g), mul(4, diff)));
     // Both quotients are correctly rounded f32 divisions of integers below 2^24 with a
     // divisor of at most 510: when not an integer the exact quotient is at least 1/510 away
     // from one, far more than the f32 error (< 2e-5), so `floor_near_integer` gives the
     // exact floor (checked over all 2^24 colours by the tests).
-    let s = floor_near_integer((510 * diff + v) as f32 / (2 * v).max(1) as f32);
-    let h = floor_near_integer((60 * num + 361 * diff) as f32 / (2 * diff).max(1) as f32);
-    let h = h - 180 * u32::from(h >= 180);
+    let s = floor_near_integer(add(mul(510, diff), v) as f32 / mul(2, v).max(1) as f32);
+    let h =
+        floor_near_integer(add(mul(60, num), mul(361, diff)) as f32 / mul(2, diff).max(1) as f32);
+    let h = h.wrapping_sub(180 * u32::from(h >= 180));
     [h as u8, s as u8, v as u8]
 }
 
