@@ -219,7 +219,11 @@ fn overlay(
             .get(f)
             .ok_or_else(|| anyhow!("{}: no estimate for frame {f}", seq.name))?;
         draw_estimate(&mut image, body, view, q, &mut ws, ESTIMATE_COLOUR)?;
-        for p in frame.entities.iter().flatten() {
+        let blobs = result
+            .blobs
+            .get(f)
+            .ok_or_else(|| anyhow!("{}: no blobs for frame {f}", seq.name))?;
+        for p in blobs.iter().flatten() {
             draw_world_point(&mut image, view, p, 3, BLOB_COLOUR)?;
         }
         let (x0, y0) = ((i % cols) * w, (i / cols) * h);

@@ -492,6 +492,17 @@ pub struct TrackerParams {
     /// Margin (px) added around a blob's bounding box in the merge containment test.
     /// Default 2 px.
     pub merge_margin_px: f64,
+    /// A merge dominated by one track: when the other tracks of a merged blob have
+    /// areas summing to at most this fraction of the largest track's area (a head
+    /// touching a small skin-coloured patch of the background), the largest track is
+    /// measured instead of merged, from the blob's moments minus the others' (their
+    /// areas at their predicted centroids). Default 0.25 (a hand in front of the face,
+    /// 0.3–0.5 of the head's area, stays a merge); 0 turns it off.
+    pub merge_dominance: f64,
+    /// Only a track with at least this many own measurements can join another track's
+    /// detection as a merge (default 3): a track born of one noisy detection that coasts
+    /// into a hand's blob is not an object the hand occludes.
+    pub merge_min_hits: usize,
 }
 
 impl Default for TrackerParams {
@@ -503,6 +514,8 @@ impl Default for TrackerParams {
             velocity_smoothing: 0.5,
             merge_area_tolerance: 0.35,
             merge_margin_px: 2.0,
+            merge_dominance: 0.25,
+            merge_min_hits: 3,
         }
     }
 }
@@ -532,6 +545,7 @@ impl TrackerParams {
         finite_nonneg("gate_growth_px", self.gate_growth_px)?;
         finite_nonneg("merge_area_tolerance", self.merge_area_tolerance)?;
         finite_nonneg("merge_margin_px", self.merge_margin_px)?;
+        finite_nonneg("merge_dominance", self.merge_dominance)?;
         if !(self.velocity_smoothing > 0.0 && self.velocity_smoothing <= 1.0) {
             return Err(Error::InvalidParameter {
                 name: "velocity_smoothing",
@@ -635,7 +649,8 @@ impl Track {
 ///    centroid, inside the gate `gate_px + gate_growth_px · unmeasured`: the assignment
 ///    with the most pairs, then the least summed distance, searched exhaustively up to
 ///    [`BRUTE_FORCE_MAX`] tracks and detections, greedy by distance beyond.
-/// 3. **Merges.** A track left without a detection joins the nearest detection within
+/// 3. **Merges.** A track left without a detection (and with at least
+///    `merge_min_hits` own measurements) joins the nearest detection within
 ///    its gate that is taken by other tracks when the detection's bounding box (grown by
 ///    `merge_margin_px`) contains its prediction and theirs, or when the detection's
 ///    area is within `merge_area_tolerance` of the sum of their areas (and larger than
@@ -645,6 +660,10 @@ impl Track {
 ///    the margin; the velocity component that would leave it is zeroed). A track that was merged in the previous frame
 ///    stays merged while its detection is larger than `(1 + merge_area_tolerance)` times
 ///    its own area (the partner may have left the gate meanwhile).
+///    A merge dominated by one track (the others' areas sum to at most
+///    `merge_dominance` of its own) is that track's measurement instead: centroid
+///    `(A c − Σ a_k x̂_k) / (A − Σ a_k)` and area `A − Σ a_k` from the blob's area `A` and
+///    centroid `c` and the others' areas `a_k` and predictions `x̂_k`.
 /// 4. **Update** measured tracks: position = the detection's centroid, velocity
 ///    smoothed with `velocity_smoothing` (see [`TrackerParams`]), area and size from
 ///    the detection.
@@ -662,6 +681,8 @@ pub struct BlobTracker {
     track_blob: Vec<Option<usize>>,
     merged_into: Vec<Option<usize>>,
     blob_taken: Vec<bool>,
+    /// The detection (centroid, area) of a track that dominates its merge.
+    dominant: Vec<Option<(Point2<f64>, f64)>>,
 }
 
 impl BlobTracker {
@@ -678,6 +699,7 @@ impl BlobTracker {
             track_blob: Vec::new(),
             merged_into: Vec::new(),
             blob_taken: Vec::new(),
+            dominant: Vec::new(),
         })
     }
 
@@ -756,7 +778,7 @@ impl BlobTracker {
             }
         }
         for i in 0..n {
-            if self.track_blob[i].is_some() {
+            if self.track_blob[i].is_some() || self.tracks[i].hits < p.merge_min_hits {
                 continue;
             }
             let gate = p.gate_px + p.gate_growth_px * self.tracks[i].unmeasured as f64;
@@ -801,6 +823,38 @@ impl BlobTracker {
             }
         }
 
+        // 3b. Merges dominated by one track: it is measured from the blob minus the
+        // others.
+        self.dominant.clear();
+        self.dominant.resize(n, None);
+        for (j, b) in blobs.iter().enumerate() {
+            let members = || (0..n).filter(|&k| self.merged_into[k] == Some(j));
+            let Some(top) = members().reduce(|a, k| {
+                if self.tracks[k].area > self.tracks[a].area {
+                    k
+                } else {
+                    a
+                }
+            }) else {
+                continue;
+            };
+            let (mut others_area, mut others_moment) = (0.0, nalgebra::Vector2::zeros());
+            for k in members().filter(|&k| k != top) {
+                others_area += self.tracks[k].area;
+                others_moment += self.predicted[k].coords * self.tracks[k].area;
+            }
+            let (a, rest) = (b.area as f64, b.area as f64 - others_area);
+            if others_area > 0.0
+                && others_area <= p.merge_dominance * self.tracks[top].area
+                && rest > 0.5 * a
+            {
+                let centroid = Point2::from((b.centroid.coords * a - others_moment) / rest);
+                self.dominant[top] = Some((centroid, rest));
+                self.merged_into[top] = None;
+                self.track_blob[top] = Some(j);
+            }
+        }
+
         // 4.–5. State updates.
         let alpha = p.velocity_smoothing;
         for (i, t) in self.tracks.iter_mut().enumerate() {
@@ -828,17 +882,18 @@ impl BlobTracker {
                 t.unmeasured += 1;
             } else if let Some(j) = self.track_blob[i] {
                 let b = &blobs[j];
+                let (centroid, area) = self.dominant[i].unwrap_or((b.centroid, b.area as f64));
                 let frames = (t.unmeasured + 1) as f64;
-                let v_obs = (b.centroid - t.last_measured) / frames;
+                let v_obs = (centroid - t.last_measured) / frames;
                 t.velocity = if t.hits == 1 {
                     v_obs
                 } else {
                     t.velocity * (1.0 - alpha) + v_obs * alpha
                 };
                 t.state = TrackState::Measured;
-                t.position = b.centroid;
-                t.last_measured = b.centroid;
-                t.area = b.area as f64;
+                t.position = centroid;
+                t.last_measured = centroid;
+                t.area = area;
                 t.size = Vector2::new(b.width() as f64, b.height() as f64);
                 t.blob = Some(j);
                 t.hits += 1;
@@ -1406,6 +1461,11 @@ pub struct StereoBlobParams {
     /// What a triple of blobs must satisfy at (re-)initialisation to be taken for the
     /// head and hands ([`assign_head_and_hands_with`]).
     pub person: PersonPrior,
+    /// Gate (m) of re-acquisition at an expected position
+    /// ([`StereoBlobTracker::set_expected`]): a vacant part takes the unassigned pair
+    /// nearest its expected position within this distance (and the person prior).
+    /// Default 0.2 m.
+    pub expected_gate_m: f64,
 }
 
 impl Default for StereoBlobParams {
@@ -1420,6 +1480,7 @@ impl Default for StereoBlobParams {
             max_jump_m: 0.35,
             release_after_frames: 4,
             person: PersonPrior::default(),
+            expected_gate_m: 0.2,
         }
     }
 }
@@ -1434,6 +1495,13 @@ impl StereoBlobParams {
             return Err(Error::InvalidParameter {
                 name: "reacquire_gate_m",
                 value: self.reacquire_gate_m,
+                reason: "must be finite and non-negative",
+            });
+        }
+        if !(self.expected_gate_m.is_finite() && self.expected_gate_m >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "expected_gate_m",
+                value: self.expected_gate_m,
                 reason: "must be finite and non-negative",
             });
         }
@@ -1606,7 +1674,8 @@ fn in_person_prior(
 
 /// The position a pair gives a part: its triangulated point, or for a predicted or
 /// merged pair (unreliable disparity) the point on the left camera's ray through its
-/// left centroid at the range of the part's last accepted position.
+/// left centroid at the range of `last`: the part's expected position
+/// ([`StereoBlobTracker::set_expected`]) or else its last accepted one.
 fn held_point(rig: &StereoRig, p: &StereoPair, last: Option<Point3<f64>>) -> Point3<f64> {
     match (p.predicted, last) {
         (true, Some(last)) => rig
@@ -1669,6 +1738,8 @@ pub struct StereoBlobTracker {
     pairs: Vec<StereoPair>,
     roles: [RoleSlot; 3],
     positions: [Option<Point3<f64>>; 3],
+    /// Where each part is expected in the next frame ([`StereoBlobTracker::set_expected`]).
+    expected: [Option<Point3<f64>>; 3],
 }
 
 impl StereoBlobTracker {
@@ -1691,7 +1762,37 @@ impl StereoBlobTracker {
             pairs: Vec::new(),
             roles: [RoleSlot::default(); 3],
             positions: [None; 3],
+            expected: [None; 3],
         })
+    }
+
+    /// Where the parts (`[left hand, right hand, head]`, m) are expected in the next
+    /// frame, e.g. the particle filter's estimate `f_i(ŝ)` extrapolated by one frame;
+    /// used by the next update only. A part without a track is then re-acquired by the
+    /// unassigned stereo pair nearest its expected position within
+    /// [`StereoBlobParams::expected_gate_m`] that fits the person prior, before its last
+    /// position is tried; when every part is lost and no triple of blobs fits the
+    /// person prior, the parts are re-acquired one by one this way (a person whose
+    /// other hand is hidden). A predicted or merged pair (whose disparity is
+    /// unreliable) takes its range from the expected position instead of the part's
+    /// last one (a merged head of a person walking towards the cameras). This closes
+    /// the loop between the model and the blob stage; it is an extension of the paper,
+    /// whose blob tracking runs on its own.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite coordinate (nothing is changed).
+    pub fn set_expected(&mut self, expected: [Option<Point3<f64>>; 3]) -> Result<()> {
+        for (i, p) in expected.iter().enumerate() {
+            if let Some(v) = p.and_then(|p| p.iter().copied().find(|v| !v.is_finite())) {
+                return Err(Error::NonFinite {
+                    what: "expected part position",
+                    index: i,
+                    value: v,
+                });
+            }
+        }
+        self.expected = expected;
+        Ok(())
     }
 
     /// One frame from the two skin masks (row-major, nonzero = skin) of the cameras'
@@ -1835,6 +1936,7 @@ impl StereoBlobTracker {
     }
 
     fn assign_roles(&mut self, shirt: Option<ShirtMask<'_>>) {
+        let expected = std::mem::take(&mut self.expected);
         let pairs = &self.pairs;
         let min_shirt = self.params.person.min_shirt_fraction;
         let shirt_ok = |i: usize, o: &BlobObservation| {
@@ -1852,7 +1954,7 @@ impl StereoBlobTracker {
             };
             let head_last = self.roles[2].last_point;
             let head = found[2]
-                .map(|k| held_point(&self.rig, &pairs[k], head_last))
+                .map(|k| held_point(&self.rig, &pairs[k], expected[2].or(head_last)))
                 .or(head_last);
             // Both ids, then either id; the pair must pass the part's gates (with the
             // position it would give, see `held_point`).
@@ -1872,7 +1974,7 @@ impl StereoBlobTracker {
                             &self.rig,
                             i,
                             slot,
-                            &held_point(&self.rig, p, slot.last_point),
+                            &held_point(&self.rig, p, expected[i].or(slot.last_point)),
                             head,
                         )
                 });
@@ -1892,6 +1994,7 @@ impl StereoBlobTracker {
                 }
             }
         }
+        let mut by_expectation = false;
         if self.roles.iter().all(|s| s.ids.is_none()) {
             // (Re-)initialisation on the unassigned pairs.
             let free: Vec<usize> = (0..pairs.len()).filter(|&k| !taken[k]).collect();
@@ -1909,60 +2012,81 @@ impl StereoBlobTracker {
                     *f = Some(free[c]);
                     taken[free[c]] = true;
                 }
+            } else {
+                // No triple: the parts one by one at their expected positions, if any.
+                by_expectation = expected.iter().any(Option::is_some);
             }
-        } else {
-            // Vacant parts: the nearest unassigned pair to the last position within the
-            // re-acquisition gate (widened by the jump gate per frame missed) that fits
-            // the person prior.
+        }
+        if by_expectation || self.roles.iter().any(|s| s.ids.is_some()) {
+            // Vacant parts: the nearest unassigned pair to the expected position within
+            // its gate, or else to the last position within the re-acquisition gate
+            // (widened by the jump gate per frame missed), that fits the person prior.
+            // Only expected positions when every part was lost.
             let head_blob = found[2].map(|k| (pairs[k].left.area, pairs[k].point));
             let centre = self.rig.left().centre();
             for &i in &ORDER {
                 let slot = &self.roles[i];
-                let (None, Some(last)) = (slot.ids, slot.last_point) else {
+                if slot.ids.is_some() || found[i].is_some() {
                     continue;
-                };
+                }
+                let widened = (params.reacquire_gate_m + params.max_jump_m * slot.missing as f64)
+                    .min(params.person.max_reach_m);
+                let last = slot.last_point.filter(|_| !by_expectation);
                 let head = found[2]
                     .map(|k| pairs[k].point)
-                    .or(self.roles[2].last_point);
-                let gate = (params.reacquire_gate_m + params.max_jump_m * slot.missing as f64)
-                    .min(params.person.max_reach_m);
-                let mut best: Option<(f64, usize)> = None;
-                for (k, p) in pairs.iter().enumerate() {
-                    let d = (p.point - last).norm();
-                    let big_enough = i == 2
-                        || head_blob.is_none_or(|(a, hp)| {
-                            params
-                                .person
-                                .hand_size_ok(p.left.area, &p.point, a, &hp, Some(&centre))
-                        });
-                    if !taken[k]
-                        && d <= gate
-                        && big_enough
-                        && shirt_ok(i, &p.left)
-                        && in_person_prior(params, &self.rig, i, &p.point, head)
-                        && best.is_none_or(|(bd, _)| d < bd)
-                    {
-                        best = Some((d, k));
+                    .or(self.roles[2].last_point.filter(|_| !by_expectation))
+                    .or(expected[2]);
+                // The expected position with its gate first, then the last position.
+                let references = [
+                    expected[i].map(|e| (e, params.expected_gate_m)),
+                    last.map(|l| (l, widened)),
+                ];
+                for (reference, gate) in references.into_iter().flatten() {
+                    let mut best: Option<(f64, usize)> = None;
+                    for (k, p) in pairs.iter().enumerate() {
+                        let d = (p.point - reference).norm();
+                        let big_enough = i == 2
+                            || head_blob.is_none_or(|(a, hp)| {
+                                params.person.hand_size_ok(
+                                    p.left.area,
+                                    &p.point,
+                                    a,
+                                    &hp,
+                                    Some(&centre),
+                                )
+                            });
+                        if !taken[k]
+                            && d <= gate
+                            && big_enough
+                            && shirt_ok(i, &p.left)
+                            && in_person_prior(params, &self.rig, i, &p.point, head)
+                            && best.is_none_or(|(bd, _)| d < bd)
+                        {
+                            best = Some((d, k));
+                        }
                     }
-                }
-                if let Some((_, k)) = best {
-                    found[i] = Some(k);
-                    taken[k] = true;
+                    if let Some((_, k)) = best {
+                        found[i] = Some(k);
+                        taken[k] = true;
+                        break;
+                    }
                 }
             }
         }
-        for ((slot, pos), f) in self
+        for (((slot, pos), f), e) in self
             .roles
             .iter_mut()
             .zip(self.positions.iter_mut())
             .zip(&found)
+            .zip(&expected)
         {
             *pos = match f {
                 Some(k) => {
                     let p = &pairs[*k];
-                    // A predicted or merged pair keeps the depth of the part's last
-                    // position along the left camera's ray through its centroid.
-                    let point = held_point(&self.rig, p, slot.last_point);
+                    // A predicted or merged pair keeps the depth of the part's expected
+                    // or else last position along the left camera's ray through its
+                    // centroid.
+                    let point = held_point(&self.rig, p, e.or(slot.last_point));
                     slot.ids = Some((p.left_id, p.right_id));
                     slot.last_point = Some(point);
                     slot.missing = 0;

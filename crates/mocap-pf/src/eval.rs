@@ -39,6 +39,7 @@ use crate::motion::{
 use crate::sim::{RoomParams, SimParams, Simulator};
 use nalgebra::Point3;
 use oac_core::rng::{item_rng, item_seed};
+use oac_core::StereoRig;
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -202,6 +203,12 @@ pub struct EvalConfig {
     pub lost_threshold_m: f64,
     /// Initialised when both hands and the head are within this (m) for five frames.
     pub init_threshold_m: f64,
+    /// The blob stage.
+    pub blobs: StereoBlobParams,
+    /// Feed the filter's estimate back to the blob stage as the parts' expected
+    /// positions in the next frame ([`StereoBlobTracker::set_expected`]; an extension
+    /// of the paper, whose blob stage runs on its own).
+    pub blob_feedback: bool,
 }
 
 impl EvalConfig {
@@ -245,6 +252,8 @@ impl EvalConfig {
             sim: SimParams::default(),
             lost_threshold_m: 0.15,
             init_threshold_m: 0.10,
+            blobs: StereoBlobParams::default(),
+            blob_feedback: true,
         }
     }
 }
@@ -323,6 +332,8 @@ pub struct SequenceResult {
     pub joint_errors_rad: Vec<f64>,
     /// Per frame: whether `c_1, c_2, c_3` were observed.
     pub observed: Vec<[bool; 3]>,
+    /// Per frame: `c_1, c_2, c_3` from the blob stage (m).
+    pub blobs: Vec<[Option<Point3<f64>>; 3]>,
     /// Per frame: the distance of each observed `c_i` from the true `f_i(s)` (m).
     pub blob_errors_m: Vec<[Option<f64>; 3]>,
     /// Per frame: the estimate (the weighted mean configuration).
@@ -443,15 +454,15 @@ pub struct PreparedFrame {
     /// The foreground (shirt) masks of the left and right images (255 = foreground),
     /// for the region cue.
     pub foreground: [GrayImage; 2],
-    /// `c_1, c_2, c_3` from the blob stage.
-    pub entities: [Option<Point3<f64>>; 3],
+    /// The skin masks of the left and right images (255 = skin), for the blob stage.
+    pub skin: [GrayImage; 2],
     /// The left camera's image, if kept ([`prepare_sequence`]).
     pub left_image: Option<RgbImage>,
 }
 
-/// A sequence rendered and run through the image pipeline and the blob stage once, so
-/// that several filters (settings, cue ablations, thread counts) can track the same
-/// observations.
+/// A sequence rendered and run through the image pipeline once, so that several
+/// filters (settings, cue ablations, thread counts) can track the same images; the blob
+/// stage runs with the filter ([`track_prepared`]), which may feed it back.
 #[derive(Debug, Clone)]
 pub struct PreparedSequence {
     /// Name.
@@ -460,11 +471,13 @@ pub struct PreparedSequence {
     pub frames: Vec<PreparedFrame>,
     /// The two cameras.
     pub views: [CameraView; 2],
+    /// The stereo rig (for the blob stage).
+    pub rig: StereoRig,
     /// Image size `(width, height)`.
     pub size: (usize, usize),
     /// Where the person starts (the filter's prior is centred there).
     pub placement: Placement,
-    /// Time of the image pipeline's stages and of the blob stage.
+    /// Time of the image pipeline's stages.
     pub timings: Timings,
     /// RMS landmark residual of the retargeting (recorded clips; m).
     pub retarget_rms_m: Option<f64>,
@@ -498,7 +511,6 @@ pub fn prepare_sequence(
         Pipeline::new(PipelineParams::default())?,
         Pipeline::new(PipelineParams::default())?,
     ];
-    let mut blobs = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default())?;
     let (w, h) = (config.sim.width as usize, config.sim.height as usize);
     let (mut left, mut right) = (RgbImage::default(), RgbImage::default());
     let mut timings = Timings::default();
@@ -514,15 +526,6 @@ pub fn prepare_sequence(
         for pipe in &pipes {
             timings.pipeline.add(&pipe.timings());
         }
-        let t = Instant::now();
-        let entities = blobs.update_with_foreground(
-            pipes[0].skin().as_slice(),
-            pipes[1].skin().as_slice(),
-            Some(pipes[0].foreground().as_slice()),
-            w,
-            h,
-        )?;
-        timings.blobs_s += t.elapsed().as_secs_f64();
         timings.frames += 1;
         frames.push(PreparedFrame {
             truth: q,
@@ -531,7 +534,7 @@ pub fn prepare_sequence(
                 pipes[1].gradient_map().clone(),
             ],
             foreground: [pipes[0].foreground().clone(), pipes[1].foreground().clone()],
-            entities,
+            skin: [pipes[0].skin().clone(), pipes[1].skin().clone()],
             left_image: keep_images.then(|| left.clone()),
         });
     }
@@ -539,6 +542,7 @@ pub fn prepare_sequence(
         name: spec.name,
         frames,
         views,
+        rig,
         size: (w, h),
         placement: spec.placement,
         timings,
@@ -548,8 +552,10 @@ pub fn prepare_sequence(
 
 /// Tracks a prepared sequence from an automatic initialisation with the given filter
 /// settings (the prior's base centre is moved to the sequence's placement) and scores
-/// it. The result's timings are the preparation's pipeline and blob times plus this
-/// run's filter time.
+/// it: per frame the blob stage on the skin masks (given the parts' expected positions
+/// from the last estimate if [`EvalConfig::blob_feedback`]), then one filter step. The
+/// result's timings are the preparation's pipeline times plus this run's blob and filter
+/// times.
 ///
 /// # Errors
 /// Component errors.
@@ -574,6 +580,10 @@ pub fn track_prepared(
     let mut ws = body.new_workspace();
     let mut timings = seq.timings;
     timings.filter_s = 0.0;
+    timings.blobs_s = 0.0;
+    let mut blobs = StereoBlobTracker::new(seq.rig.clone(), config.blobs)?;
+    // f_i of the last two estimates, for the expected positions (constant velocity).
+    let mut last_estimates: [Option<[Point3<f64>; 3]>; 2] = [None, None];
     let n = seq.frames.len();
     let (mut entity_errors_m, mut joint_errors_rad, mut observed) = (
         Vec::with_capacity(n),
@@ -581,6 +591,7 @@ pub fn track_prepared(
         Vec::with_capacity(n),
     );
     let (mut blob_errors_m, mut estimates) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut blob_points = Vec::with_capacity(n);
     let region = filter_params.cue_set.region;
     let mut fg: [Vec<f32>; 2] = Default::default();
     for frame in &seq.frames {
@@ -602,7 +613,23 @@ pub fn track_prepared(
                 },
             });
         }
-        let c = frame.entities;
+        let t = Instant::now();
+        if config.blob_feedback {
+            let expected = match last_estimates {
+                [Some(now), Some(before)] => [0, 1, 2].map(|i| Some(now[i] + (now[i] - before[i]))),
+                [Some(now), None] => now.map(Some),
+                _ => [None; 3],
+            };
+            blobs.set_expected(expected)?;
+        }
+        let c = blobs.update_with_foreground(
+            frame.skin[0].as_slice(),
+            frame.skin[1].as_slice(),
+            Some(frame.foreground[0].as_slice()),
+            w,
+            h,
+        )?;
+        timings.blobs_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let est = filter.step(&Observation {
             views: &v,
@@ -614,10 +641,12 @@ pub fn track_prepared(
         let truth = body.entities(&ws)?;
         body.pose(&est.mean, &mut ws)?;
         let got = body.entities(&ws)?;
+        last_estimates = [Some(got), last_estimates[0]];
         entity_errors_m.push([0, 1, 2].map(|i| (got[i] - truth[i]).norm()));
         let mut je: Vec<f64> = arm.iter().map(|&j| (est.mean[j] - q[j]).abs()).collect();
         joint_errors_rad.push(summary(&mut je).1);
         observed.push(c.map(|p| p.is_some()));
+        blob_points.push(c);
         blob_errors_m.push([0, 1, 2].map(|i| c[i].map(|p| (p - truth[i]).norm())));
         estimates.push(est.mean);
     }
@@ -636,6 +665,7 @@ pub fn track_prepared(
         entity_errors_m,
         joint_errors_rad,
         observed,
+        blobs: blob_points,
         blob_errors_m,
         estimates,
         init_frames,

@@ -138,13 +138,16 @@ pub struct FilterParams {
     pub noise: NoiseParams,
     /// The initial distribution.
     pub prior: Prior,
-    /// Validation gate of the distance cue (m), `None` for none (the paper): an
-    /// observed `c_i` farther than this from the previous frame's estimated `f_i` is
-    /// treated as missing (`c_i = 0`) — a blob that jumped to a skin-coloured object of
-    /// the room or was triangulated from a wrong stereo match. After
-    /// [`FilterParams::gate_release_frames`] gated frames (frames with `c_i` missing do
-    /// not break the run) the gate lets `c_i` through again, so a filter that lost the
-    /// part can be pulled back; with 0 the gate never drops anything.
+    /// Validation gate of the distance cue (m), `None` for none (the paper): once the
+    /// estimate has locked onto part `i` (a frame ended with the estimated `f_i` within
+    /// a quarter of the gate of the `c_i` it used), an observed `c_i` farther than this from the
+    /// previous frame's estimated `f_i` is treated as missing (`c_i = 0`) — a blob that
+    /// jumped to a skin-coloured object of the room or was triangulated from a wrong
+    /// stereo match. After [`FilterParams::gate_release_frames`] gated frames (frames
+    /// with `c_i` missing do not break the run) the gate lets `c_i` through again and
+    /// the part is unlocked, so a filter that lost the part can be pulled back; with 0
+    /// the gate never drops anything. Before the first lock (initialisation, and after
+    /// a re-initialisation) nothing is gated.
     pub entity_gate_m: Option<f64>,
     /// See [`FilterParams::entity_gate_m`].
     pub gate_release_frames: usize,
@@ -329,6 +332,8 @@ pub struct ParticleFilter {
     last_entities: Option<[Point3<f64>; 3]>,
     /// Consecutive gated frames per entity.
     gated_frames: [usize; 3],
+    /// Per part: whether the estimate has locked onto `c_i` (the gate applies).
+    locked: [bool; 3],
     ws: ModelWorkspace,
 }
 
@@ -394,6 +399,7 @@ impl ParticleFilter {
             initialised: false,
             last_entities: None,
             gated_frames: [0; 3],
+            locked: [false; 3],
             ws: body.new_workspace(),
             body,
         })
@@ -452,6 +458,7 @@ impl ParticleFilter {
         self.initialised = true;
         self.last_entities = None;
         self.gated_frames = [0; 3];
+        self.locked = [false; 3];
     }
 
     /// Puts every particle at `q` (a known initial pose, at rest).
@@ -483,6 +490,7 @@ impl ParticleFilter {
         self.initialised = true;
         self.last_entities = None;
         self.gated_frames = [0; 3];
+        self.locked = [false; 3];
         Ok(())
     }
 
@@ -519,11 +527,13 @@ impl ParticleFilter {
         if let (Some(gate), Some(last)) = (self.params.entity_gate_m, self.last_entities) {
             for i in 0..3 {
                 match entities[i] {
-                    Some(c) if (c - last[i]).norm() > gate => {
+                    Some(c) if self.locked[i] && (c - last[i]).norm() > gate => {
                         self.gated_frames[i] += 1;
                         if self.gated_frames[i] <= self.params.gate_release_frames {
                             entities[i] = None;
                             gated[i] = true;
+                        } else {
+                            self.locked[i] = false;
                         }
                     }
                     Some(_) => self.gated_frames[i] = 0,
@@ -556,6 +566,11 @@ impl ParticleFilter {
             Ok(()) => self.body.entities(&self.ws).ok(),
             Err(_) => None,
         };
+        if let (Some(gate), Some(f)) = (self.params.entity_gate_m, self.last_entities) {
+            for ((locked, c), f) in self.locked.iter_mut().zip(&obs.entities).zip(&f) {
+                *locked |= c.is_some_and(|c| (c - f).norm() <= LOCK_FRACTION * gate);
+            }
+        }
         let n = &self.params.noise;
         self.noise_scale = (n.omega * estimate.best_edge_error).clamp(n.min_scale, n.max_scale);
         self.frame += 1;
@@ -711,6 +726,10 @@ impl ParticleFilter {
         }
     }
 }
+
+/// A part is locked (its validation gate applies) once the estimate ends a frame within
+/// this fraction of [`FilterParams::entity_gate_m`] of its `c_i`.
+const LOCK_FRACTION: f64 = 0.25;
 
 /// The guided proposal of one particle ([`FilterParams::guided_fraction`]): the base
 /// translation moves by `step · (c_3 − f_3)`, then each arm's joints by the damped
