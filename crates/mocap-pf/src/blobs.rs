@@ -663,7 +663,9 @@ impl Track {
 ///    A merge dominated by one track (the others' areas sum to at most
 ///    `merge_dominance` of its own) is that track's measurement instead: centroid
 ///    `(A c − Σ a_k x̂_k) / (A − Σ a_k)` and area `A − Σ a_k` from the blob's area `A` and
-///    centroid `c` and the others' areas `a_k` and predictions `x̂_k`.
+///    centroid `c` and the others' areas `a_k` and predictions `x̂_k`; the blob as it is
+///    when it exceeds the track's own last area by less than half of `Σ a_k` (the
+///    others are hidden behind it, not in it).
 /// 4. **Update** measured tracks: position = the detection's centroid, velocity
 ///    smoothed with `velocity_smoothing` (see [`TrackerParams`]), area and size from
 ///    the detection.
@@ -844,12 +846,19 @@ impl BlobTracker {
                 others_moment += self.predicted[k].coords * self.tracks[k].area;
             }
             let (a, rest) = (b.area as f64, b.area as f64 - others_area);
-            if others_area > 0.0
-                && others_area <= p.merge_dominance * self.tracks[top].area
-                && rest > 0.5 * a
-            {
-                let centroid = Point2::from((b.centroid.coords * a - others_moment) / rest);
-                self.dominant[top] = Some((centroid, rest));
+            let top_area = self.tracks[top].area;
+            if others_area > 0.0 && others_area <= p.merge_dominance * top_area && rest > 0.5 * a {
+                // Subtract the others only if the blob is large enough to hold them (a
+                // partner that went behind the top one is not in the blob).
+                let detection = if a - top_area >= 0.5 * others_area {
+                    (
+                        Point2::from((b.centroid.coords * a - others_moment) / rest),
+                        rest,
+                    )
+                } else {
+                    (b.centroid, a)
+                };
+                self.dominant[top] = Some(detection);
                 self.merged_into[top] = None;
                 self.track_blob[top] = Some(j);
             }
@@ -1768,7 +1777,7 @@ impl StereoBlobTracker {
 
     /// Where the parts (`[left hand, right hand, head]`, m) are expected in the next
     /// frame, e.g. the particle filter's estimate `f_i(ŝ)` extrapolated by one frame;
-    /// used by the next update only. A part without a track is then re-acquired by the
+    /// used by the next successful update only (one that returns an error keeps it). A part without a track is then re-acquired by the
     /// unassigned stereo pair nearest its expected position within
     /// [`StereoBlobParams::expected_gate_m`] that fits the person prior, before its last
     /// position is tried; when every part is lost and no triple of blobs fits the

@@ -218,12 +218,14 @@ impl EvalConfig {
             frames: if quick { 40 } else { 100 },
             filter: FilterParams {
                 particles: if quick { 500 } else { 1000 },
-                // Chosen on the training sequences (`examples/tune.rs`, TRAIN_SEED):
+                // Chosen on the training sequences (`examples/tune.rs`, TRAIN_SEED; re-run
+                // with the blob stage's filter feedback, which moved σ_d 0.05 → 0.035
+                // and the entity gate 0.4 → 0.25 m):
                 // σ_g, σ_d, the joint and base noise, both k_v, ω, the entity gate and
                 // the guided proposal; the depth weight stayed at the paper's 1.
                 cues: CueParams {
                     sigma_g: 0.1,
-                    sigma_d: 0.05,
+                    sigma_d: 0.035,
                     ..CueParams::default()
                 },
                 cue_set: CueSet::PAPER,
@@ -244,7 +246,7 @@ impl EvalConfig {
                     yaw_rad: std::f64::consts::PI,
                     yaw_half_range_rad: 0.35,
                 },
-                entity_gate_m: Some(0.4),
+                entity_gate_m: Some(0.25),
                 gate_release_frames: 8,
                 guided_fraction: 0.3,
                 guided_step: 1.0,

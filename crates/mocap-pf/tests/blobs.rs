@@ -1434,3 +1434,528 @@ fn during_a_merge_a_part_keeps_its_range_from_the_left_camera() {
     // (measured: 5.9 cm), which the depth hold kept out.
     assert!(largest_raw_offset > 0.03, "{largest_raw_offset}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Merge rules: young tracks and dominated merges
+// ---------------------------------------------------------------------------------------
+
+/// Disc A (r = 7 px, 149 px) moving right at 4 px/frame along y = 60 from x = 20; in
+/// frame 8 (A at x = 52) a small disc (r = 3 px, 29 px) appears once at (65, 60), just
+/// ahead of A (A's pixels end at x = 59, the small disc's start at x = 62: two blobs),
+/// and is gone from frame 9 on while A moves over where it was (A at x = 56, 60, 64,
+/// 68: its box, grown by the 2 px margin, contains (65, 60) in each of these frames).
+/// Per frame 9..13: A's state, A's distance (px) from its true centre, the state of the
+/// one-detection track.
+fn one_frame_speck_ahead_of_a_disc(params: TrackerParams) -> Vec<(TrackState, f64, TrackState)> {
+    let a_x = |t: usize| 20.0 + 4.0 * t as f64;
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(params).unwrap();
+    let mut out = Vec::new();
+    let mut speck_id = None;
+    for t in 0..13 {
+        let mut discs = vec![(a_x(t), 60.0, 7.0)];
+        if t == 8 {
+            discs.push((65.0, 60.0, 3.0));
+        }
+        let blobs = blobs_of(&mut ex, &discs);
+        assert_eq!(blobs.len(), discs.len(), "frame {t}: separate blobs");
+        assert_eq!(blobs[0].area, 149);
+        tr.update(&blobs).unwrap();
+        // A's track is the oldest.
+        let a = tr.tracks()[0].clone();
+        if t == 8 {
+            assert_eq!(tr.tracks().len(), 2);
+            let speck = &tr.tracks()[1];
+            assert_eq!((speck.hits, speck.area), (1, 29.0));
+            speck_id = Some(speck.id);
+        }
+        if t >= 9 {
+            let speck = tr.track(speck_id.unwrap()).unwrap();
+            assert_eq!(speck.hits, 1, "frame {t}: no own measurement since");
+            let err = (a.position - Point2::new(a_x(t), 60.0)).norm();
+            out.push((a.state, err, speck.state));
+        }
+    }
+    out
+}
+
+/// `merge_min_hits`: a track born of one detection that coasts into another track's
+/// blob is not merged into it. With the default (3) the speck's track is predicted and
+/// A is measured from its own blob: a disc about an integer centre has its centroid
+/// exactly there, so the error is 0 (up to rounding). With 0 or 1 (the speck has 1
+/// hit) the same scene is a merge: the speck's track is merged, and since 29 ≤ 0.25 ·
+/// 149 the merge is dominated by A. The blob (149 px) is no larger than A alone, so the
+/// speck is taken to be hidden, not subtracted: A is measured from the blob as it is,
+/// again exactly (subtracting the speck's 29 px at its coasting prediction (65, 60)
+/// would put A off by 29 (x − 65) / (149 − 29) = −2.18, −1.21, −0.24, +0.73 px at
+/// x = 56, 60, 64, 68). With the dominance rule off too, A is merged (frozen on its
+/// prediction), as before the rule.
+#[test]
+fn a_one_detection_track_does_not_join_a_blob_as_a_merge() {
+    let default = TrackerParams::default();
+    assert_eq!(default.merge_min_hits, 3);
+    for min_hits in [2, 3] {
+        let out = one_frame_speck_ahead_of_a_disc(TrackerParams {
+            merge_min_hits: min_hits,
+            ..default
+        });
+        for (k, &(a_state, a_err, speck_state)) in out.iter().enumerate() {
+            let t = 9 + k;
+            assert_eq!(
+                a_state,
+                TrackState::Measured,
+                "min hits {min_hits}, frame {t}"
+            );
+            assert_eq!(
+                speck_state,
+                TrackState::Predicted,
+                "min hits {min_hits}, frame {t}"
+            );
+            assert!(
+                a_err < 1e-9,
+                "min hits {min_hits}, frame {t}: A {a_err} px off"
+            );
+        }
+    }
+    for min_hits in [0, 1] {
+        let params = TrackerParams {
+            merge_min_hits: min_hits,
+            ..default
+        };
+        let out = one_frame_speck_ahead_of_a_disc(params);
+        assert_eq!(out.len(), 4);
+        for (k, &(a_state, a_err, speck_state)) in out.iter().enumerate() {
+            let t = 9 + k;
+            assert_eq!(
+                speck_state,
+                TrackState::Merged,
+                "min hits {min_hits}, frame {t}"
+            );
+            assert_eq!(
+                a_state,
+                TrackState::Measured,
+                "min hits {min_hits}, frame {t}"
+            );
+            assert!(
+                a_err < 1e-9,
+                "min hits {min_hits}, frame {t}: A {a_err} px off"
+            );
+        }
+        let out = one_frame_speck_ahead_of_a_disc(TrackerParams {
+            merge_dominance: 0.0,
+            ..params
+        });
+        for (k, &(a_state, _, speck_state)) in out.iter().enumerate() {
+            let t = 9 + k;
+            assert_eq!(
+                (a_state, speck_state),
+                (TrackState::Merged, TrackState::Merged),
+                "min hits {min_hits}, no dominance, frame {t}"
+            );
+        }
+    }
+}
+
+/// A large disc L (r = 12 px, 441 px) moving right at 2 px/frame along y = 60 from
+/// x = 30 and stopping at x = 70, onto a still disc S of radius `r_small` at (80, 60)
+/// tracked from frame 0. Per frame: the number of blobs, L's state and signed x error
+/// (px) from its true centre, S's state.
+fn large_disc_onto_a_small_one(
+    r_small: f64,
+    params: TrackerParams,
+) -> Vec<(usize, TrackState, f64, TrackState)> {
+    let l_x = |t: usize| (30.0 + 2.0 * t as f64).min(70.0);
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(params).unwrap();
+    (0..30)
+        .map(|t| {
+            let blobs = blobs_of(&mut ex, &[(l_x(t), 60.0, 12.0), (80.0, 60.0, r_small)]);
+            tr.update(&blobs).unwrap();
+            assert_eq!(tr.tracks().len(), 2, "frame {t}");
+            // Equal areas keep creation order: L's blob is the larger, so L's track is
+            // the first.
+            let (l, s) = (&tr.tracks()[0], &tr.tracks()[1]);
+            assert!(l.area > s.area, "frame {t}");
+            assert!((s.position - Point2::new(80.0, 60.0)).norm() < 1e-9);
+            (blobs.len(), l.state, l.position.x - l_x(t), s.state)
+        })
+        .collect()
+}
+
+/// `merge_dominance`: a large disc touching and then covering most of a small still
+/// disc (29 px ≤ 0.25 · 441 px: a head touching a small skin-coloured patch) stays
+/// measured, from the merged blob's moments minus the small track's (29 px at its
+/// prediction, its exact centre (80, 60) since it does not move). In the first merged
+/// frame the discs only touch (L at x = 64: its pixels end at x = 76, S's start at 77),
+/// so the subtraction is exact. Later they overlap by `o` pixels (centroid `c_o`,
+/// within L's disc): L's measured centroid is then L minus the overlap, off by `o |c_L
+/// − c_o| / (441 − o) ≤ 29 · 12 / 412 = 0.84 px` (hand computation; measured: 0.55
+/// px once L stops), hence the 1 px tolerance — whereas a merged L coasts on its
+/// prediction, 2 px/frame past where it stopped. With `merge_dominance: 0` L is merged
+/// instead. A disc of r = 7 px (149 px, 0.34 of L's area: a hand in front of the face)
+/// is no dominated merge: both tracks are merged, as for the equal discs of
+/// `crossing_discs_merge_without_swapping_ids`.
+#[test]
+fn a_large_track_dominating_a_merge_is_measured_without_the_small_one() {
+    let default = TrackerParams::default();
+    assert_eq!(default.merge_dominance, 0.25);
+    let out = large_disc_onto_a_small_one(3.0, default);
+    let first_merged = out.iter().position(|o| o.0 == 1).unwrap();
+    assert_eq!(first_merged, 17, "L at x = 64 touches S");
+    assert!(out[first_merged].2.abs() < 1e-9, "{}", out[first_merged].2);
+    for (t, &(n_blobs, l_state, l_err, s_state)) in out.iter().enumerate() {
+        if t < first_merged {
+            assert_eq!(n_blobs, 2, "frame {t}");
+            assert_eq!(
+                (l_state, s_state),
+                (TrackState::Measured, TrackState::Measured)
+            );
+        } else {
+            assert_eq!(n_blobs, 1, "frame {t}");
+            assert_eq!(l_state, TrackState::Measured, "frame {t}");
+            assert_eq!(s_state, TrackState::Merged, "frame {t}");
+            assert!(l_err.abs() < 1.0, "frame {t}: L {l_err} px off");
+        }
+    }
+    // The overlap pulls L's centroid away from S, by a fraction of a pixel.
+    assert!(out[29].2 < -0.1, "{}", out[29].2);
+
+    // Without the rule: L is merged and coasts past where it stopped.
+    let off = large_disc_onto_a_small_one(
+        3.0,
+        TrackerParams {
+            merge_dominance: 0.0,
+            ..default
+        },
+    );
+    for (t, &(n_blobs, l_state, _, s_state)) in off.iter().enumerate() {
+        let merged = n_blobs == 1;
+        assert_eq!(merged, t >= first_merged, "frame {t}");
+        let expected = if merged {
+            TrackState::Merged
+        } else {
+            TrackState::Measured
+        };
+        assert_eq!((l_state, s_state), (expected, expected), "frame {t}");
+    }
+    assert!(off[29].2 > 5.0, "{}", off[29].2);
+
+    // A hand-sized partner (0.34 of L's area > 0.25): an ordinary merge.
+    let hand = large_disc_onto_a_small_one(7.0, default);
+    let merged: Vec<_> = hand.iter().filter(|o| o.0 == 1).collect();
+    assert!(merged.len() >= 10, "{} merged frames", merged.len());
+    for o in merged {
+        assert_eq!((o.1, o.3), (TrackState::Merged, TrackState::Merged));
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Expected positions (the filter's feedback)
+// ---------------------------------------------------------------------------------------
+
+/// Masks of the still person with the right hand hidden from both cameras: only the
+/// head and the left hand are seen, so no triple of blobs is a person.
+fn head_and_left_hand_masks(rig: &StereoRig) -> (Vec<u8>, Vec<u8>) {
+    let s = still_person();
+    (render(rig.left(), &s, &[1]), render(rig.right(), &s, &[1]))
+}
+
+/// The stereo pairs' points of the head and the left hand in [`head_and_left_hand_masks`]
+/// (`[left hand, head]`), nearest to the true centres (within 2 cm; see
+/// `the_stereo_pipeline_gives_hands_and_head_in_3d`).
+fn seen_points(st: &StereoBlobTracker) -> [Point3<f64>; 2] {
+    let s = still_person();
+    [s[0].0, s[2].0].map(|truth| {
+        let p = st
+            .pairs()
+            .iter()
+            .map(|p| p.point)
+            .min_by(|a, b| (a - truth).norm().total_cmp(&(b - truth).norm()))
+            .unwrap();
+        assert!((p - truth).norm() < 0.02, "{}", (p - truth).norm());
+        p
+    })
+}
+
+/// Offsets of expected positions from the truth (m): 0.1375 m for the hand and the
+/// head, inside `expected_gate_m` = 0.2 m plus the blobs' triangulation error (< 2 cm).
+fn near_offset() -> nalgebra::Vector3<f64> {
+    nalgebra::Vector3::new(0.08, 0.05, -0.1)
+}
+
+/// With every part vacant and only the head and one hand in view there is no
+/// admissible triple, so without expected positions nothing is acquired, frame after
+/// frame (both blobs are stereo pairs: it is the identity that fails). With the
+/// expected positions of the head and that hand (0.1375 m off, inside the 0.2 m gate)
+/// both are acquired at once, and the hand takes the role of the expectation that
+/// reached it — the left hand's if given as `c_1`, the right hand's if given as `c_2` —
+/// and keeps it (by its track ids) in the next frames without expectations. The same
+/// holds after the person was tracked and then lost (every track deleted): the
+/// expectation decides, not the part's last position.
+#[test]
+fn with_every_part_lost_expected_positions_reacquire_the_head_and_one_hand() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let (l, r) = head_and_left_hand_masks(&rig);
+    let (hand, head) = (s[0].0, s[2].0);
+    let e = near_offset();
+    for role in [0, 1] {
+        let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+        for t in 0..3 {
+            let out = st.update_masks(&l, &r, 320, 240).unwrap();
+            assert_eq!(out, [None; 3], "role {role}, frame {t}");
+            assert_eq!(st.pairs().len(), 2);
+            assert_eq!(st.part_track_ids(), [None; 3]);
+        }
+        let mut expected = [None; 3];
+        expected[role] = Some(hand + e);
+        expected[2] = Some(head - e);
+        st.set_expected(expected).unwrap();
+        for t in 0..3 {
+            let out = st.update_masks(&l, &r, 320, 240).unwrap();
+            let p_hand = out[role].unwrap_or_else(|| panic!("role {role}, frame {t}"));
+            assert!((p_hand - hand).norm() < 0.02, "role {role}, frame {t}");
+            assert!(
+                (out[2].unwrap() - head).norm() < 0.02,
+                "role {role}, frame {t}"
+            );
+            assert_eq!(
+                out[1 - role],
+                None,
+                "role {role}, frame {t}: the hidden hand"
+            );
+        }
+    }
+
+    // Tracked as the left hand, then out of view until every track is deleted
+    // (max_missed = 10), then back: nothing without expectations; with the hand
+    // expected as the right hand, it is the right hand.
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    st.set_expected([Some(hand + e), None, Some(head - e)])
+        .unwrap();
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert!(out[0].is_some() && out[2].is_some());
+    let empty = vec![0u8; 320 * 240];
+    for _ in 0..12 {
+        st.update_masks(&empty, &empty, 320, 240).unwrap();
+    }
+    assert!(st.left_tracker().tracks().is_empty());
+    assert_eq!(st.part_track_ids(), [None; 3]);
+    for t in 0..3 {
+        let out = st.update_masks(&l, &r, 320, 240).unwrap();
+        assert_eq!(out, [None; 3], "back, frame {t}");
+    }
+    st.set_expected([None, Some(hand + e), Some(head - e)])
+        .unwrap();
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert_eq!(out[0], None);
+    assert!((out[1].unwrap() - hand).norm() < 0.02);
+    assert!((out[2].unwrap() - head).norm() < 0.02);
+}
+
+/// The expectation gate `expected_gate_m` (0.2 m), from the pairs' triangulated
+/// points: expected positions 0.19 m from them acquire the head and the hand, 0.21 m
+/// acquire nothing (no other blob is nearer: the offsets point away from the other
+/// part, and the two are 0.47 m apart). With the head expected right and the hand
+/// 0.21 m off, only the head is acquired.
+#[test]
+fn an_expected_position_beyond_its_gate_acquires_nothing() {
+    let rig = rectified_rig();
+    let params = StereoBlobParams::default();
+    assert_eq!(params.expected_gate_m, 0.2);
+    let (l, r) = head_and_left_hand_masks(&rig);
+    // Away from the head for the hand (+x), away from the hand for the head (−y: up).
+    let (away_hand, away_head) = (nalgebra::Vector3::x(), -nalgebra::Vector3::y());
+    let run = |d_hand: f64, d_head: f64| {
+        let mut st = StereoBlobTracker::new(rig.clone(), params).unwrap();
+        assert_eq!(st.update_masks(&l, &r, 320, 240).unwrap(), [None; 3]);
+        let [hand, head] = seen_points(&st);
+        st.set_expected([
+            Some(hand + away_hand * d_hand),
+            None,
+            Some(head + away_head * d_head),
+        ])
+        .unwrap();
+        st.update_masks(&l, &r, 320, 240)
+            .unwrap()
+            .map(|p| p.is_some())
+    };
+    assert_eq!(run(0.19, 0.19), [true, false, true]);
+    assert_eq!(run(0.21, 0.21), [false, false, false]);
+    assert_eq!(run(0.21, 0.0), [false, false, true]);
+    assert_eq!(run(0.0, 0.21), [true, false, false]);
+}
+
+/// `set_expected` rejects a non-finite coordinate with [`Error::NonFinite`] naming the
+/// part, and changes nothing: expectations set before survive a rejected call (the
+/// next update acquires with them), and the finite parts of a rejected call are not
+/// taken either (the left hand expected alone is acquired, as a control, but not when
+/// its expectation came with a rejected head).
+#[test]
+fn set_expected_rejects_non_finite_positions_and_changes_nothing() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let (l, r) = head_and_left_hand_masks(&rig);
+    let e = near_offset();
+    let good = [Some(s[0].0 + e), None, Some(s[2].0 - e)];
+    let fresh = || StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+
+    let mut st = fresh();
+    st.set_expected(good).unwrap();
+    for (bad, index) in [
+        ([Some(Point3::new(f64::NAN, 0.0, 1.3)), None, None], 0),
+        ([None, Some(Point3::new(0.0, f64::INFINITY, 1.3)), None], 1),
+        (
+            [None, None, Some(Point3::new(0.0, 0.0, f64::NEG_INFINITY))],
+            2,
+        ),
+    ] {
+        let err = st.set_expected(bad).unwrap_err();
+        let Error::NonFinite {
+            index: i, value, ..
+        } = err
+        else {
+            panic!("{err}");
+        };
+        assert_eq!(i, index);
+        assert!(!value.is_finite());
+    }
+    assert_eq!(st.positions(), [None; 3]);
+    assert_eq!(st.part_track_ids(), [None; 3]);
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert!(
+        out[0].is_some() && out[2].is_some(),
+        "the earlier expectation: {out:?}"
+    );
+
+    let mut st = fresh();
+    let err = st
+        .set_expected([good[0], None, Some(Point3::new(0.0, f64::NAN, 1.5))])
+        .unwrap_err();
+    assert!(matches!(err, Error::NonFinite { index: 2, .. }), "{err}");
+    assert_eq!(st.update_masks(&l, &r, 320, 240).unwrap(), [None; 3]);
+    // Had the finite part been kept, the hand would have been acquired alone.
+    let mut st = fresh();
+    st.set_expected([good[0], None, None]).unwrap();
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert!(out[0].is_some() && out[2].is_none(), "{out:?}");
+}
+
+/// Expected positions are used by the next update only: given before a frame in which
+/// nothing is in view, they are gone by the frame after it, in which the head and the
+/// hand are back (nothing acquired, as without expectations); given again, they
+/// acquire.
+#[test]
+fn an_expected_position_is_used_by_the_next_update_only() {
+    let rig = rectified_rig();
+    let s = still_person();
+    let (l, r) = head_and_left_hand_masks(&rig);
+    let e = near_offset();
+    let good = [Some(s[0].0 + e), None, Some(s[2].0 - e)];
+    let empty = vec![0u8; 320 * 240];
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    st.set_expected(good).unwrap();
+    assert_eq!(
+        st.update_masks(&empty, &empty, 320, 240).unwrap(),
+        [None; 3]
+    );
+    assert_eq!(st.update_masks(&l, &r, 320, 240).unwrap(), [None; 3]);
+    assert_eq!(st.pairs().len(), 2);
+    assert_eq!(st.update_masks(&l, &r, 320, 240).unwrap(), [None; 3]);
+    st.set_expected(good).unwrap();
+    let out = st.update_masks(&l, &r, 320, 240).unwrap();
+    assert!(out[0].is_some() && out[2].is_some(), "{out:?}");
+}
+
+/// As in `during_a_merge_a_part_keeps_its_range_from_the_left_camera`, with the left
+/// hand's expected position given before every even frame, 6 cm behind the true hand
+/// in frames 0, 4, 8, … and 6 cm in front of it in frames 2, 6, 10, … (ranges about
+/// 5.8 cm beyond and short of the true one, so away from the last held range). A
+/// merged (predicted) pair then puts the hand on the left ray through its left centroid
+/// at the expected position's range (to 1e-9 m); in the odd frames, without an
+/// expectation, at the last range, which is the previous frame's expected one; a
+/// measured pair is the triangulated point whether or not an expectation was given. The
+/// head, never given one, keeps its last range throughout.
+#[test]
+fn during_a_merge_a_part_takes_its_range_from_the_expected_position() {
+    let rig = rectified_rig();
+    let hand = |t: usize| Point3::new((0.34 - 0.02 * t as f64).max(0.04), -0.3, 1.3);
+    let shift = |t: usize| {
+        let dz = if t.is_multiple_of(4) { 0.06 } else { -0.06 };
+        nalgebra::Vector3::new(0.0, 0.0, dz)
+    };
+    let spheres = |t: usize| {
+        vec![
+            (hand(t), 0.05),
+            (Point3::new(-0.25, 0.15, 1.4), 0.05),
+            (Point3::new(0.0, -0.3, 1.5), 0.09),
+        ]
+    };
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    let origin = rig.left().centre();
+    let mut last_range: [Option<f64>; 3] = [None; 3];
+    let mut held_at_expected = 0;
+    let mut held_at_last = [0usize; 3];
+    for t in 0..22usize {
+        let expected = t.is_multiple_of(2).then(|| hand(t) + shift(t));
+        if let Some(e) = expected {
+            st.set_expected([Some(e), None, None]).unwrap();
+        }
+        let s = spheres(t);
+        let out = st
+            .update_masks(
+                &render(rig.left(), &s, &[]),
+                &render(rig.right(), &s, &[]),
+                320,
+                240,
+            )
+            .unwrap();
+        let ids = st.part_track_ids();
+        for i in [0, 2] {
+            let p = out[i].unwrap_or_else(|| panic!("frame {t}: part {i} missing"));
+            let (l_id, r_id) = ids[i].unwrap();
+            let pair = st
+                .pairs()
+                .iter()
+                .find(|p| p.left_id == l_id && p.right_id == r_id)
+                .unwrap();
+            let range = (p - origin).norm();
+            if pair.predicted {
+                let (o, dir) = rig.left().ray(pair.left.centroid).unwrap();
+                assert!(((p - o).normalize() - dir.into_inner()).norm() < 1e-9);
+                let r0 = last_range[i].unwrap();
+                match expected.filter(|_| i == 0) {
+                    Some(e) => {
+                        let re = (e - origin).norm();
+                        assert!(
+                            (re - r0).abs() > 0.01,
+                            "frame {t}: the expected range {re} m differs from the last {r0} m"
+                        );
+                        assert!(
+                            (range - re).abs() < 1e-9,
+                            "frame {t}: hand at {range} m, expected {re} m"
+                        );
+                        held_at_expected += 1;
+                    }
+                    None => {
+                        assert!(
+                            (range - r0).abs() < 1e-9,
+                            "frame {t}: part {i} at {range} m, was {r0} m"
+                        );
+                        held_at_last[i] += 1;
+                    }
+                }
+            } else {
+                assert!(
+                    (p - pair.point).norm() < 1e-12,
+                    "frame {t}: measured pairs as triangulated"
+                );
+            }
+            last_range[i] = Some(range);
+        }
+    }
+    assert!(
+        held_at_expected >= 5 && held_at_last[0] >= 5 && held_at_last[2] >= 10,
+        "{held_at_expected} frames held at the expected range, {held_at_last:?} at the last"
+    );
+}

@@ -518,3 +518,92 @@ fn bad_guided_proposal_and_base_velocity_settings_are_rejected() {
         );
     }
 }
+
+/// As [`run_with_c1`], from the configuration `start` instead of the true pose.
+fn run_with_c1_from(
+    scene: &Scene,
+    params: FilterParams,
+    start: &[f64],
+    frames: usize,
+    c1: impl Fn(usize) -> Option<Point3<f64>>,
+) -> Vec<mocap_pf::Estimate> {
+    let mut f = ParticleFilter::new(scene.body.clone(), params, 11).unwrap();
+    f.initialise_at(start).unwrap();
+    let views = [
+        ViewObservation {
+            view: &scene.views[0],
+            gradient: MapRef::new(&scene.maps[0], W, H).unwrap(),
+            foreground: None,
+        },
+        ViewObservation {
+            view: &scene.views[1],
+            gradient: MapRef::new(&scene.maps[1], W, H).unwrap(),
+            foreground: None,
+        },
+    ];
+    (0..frames)
+        .map(|t| {
+            let mut entities = scene.entities.map(Some);
+            entities[0] = c1(t);
+            f.step(&Observation {
+                views: &views,
+                entities,
+            })
+            .unwrap()
+        })
+        .collect()
+}
+
+/// The validation gate applies only once the part is locked. A filter started with
+/// the left arm raised forward (shoulder flexion 1.8 rad, elbow straight: `f_1` 0.69 m
+/// from the true hand, by forward kinematics) and `c_1` the true hand, with a 0.4 m
+/// gate: the estimate stays more than 0.4 m from `c_1` for the first frames (measured:
+/// 0.68 m after frame 0, 0.42 m after frame 5), so a gate that always applied would
+/// drop `c_1` in frames 1..=3 (`gate_release_frames` = 3) — unlocked, nothing is
+/// gated and the distance cue pulls the hand onto `c_1` (measured: 6 cm after 20
+/// frames). Once the estimate has ended a frame within 0.25 · 0.4 = 0.1 m of `c_1`
+/// the part is locked: `c_1` then jumping 0.6 m to the side (frames 20..) is gated for
+/// 3 frames, let through from the 4th (the part is unlocked again), and not gated
+/// after.
+#[test]
+fn the_gate_spares_a_far_start_and_applies_once_the_hand_is_locked() {
+    let s = scene();
+    let m = s.body.model();
+    let mut start = s.q.clone();
+    start[m.dof_index("l_shoulder_flex").unwrap()] = 1.8;
+    start[m.dof_index("l_elbow_flex").unwrap()] = 0.0;
+    let gate = 0.4;
+    let d0 = (left_hand(&s, &start) - s.entities[0]).norm();
+    assert!(d0 > gate + 0.2, "the start is {d0} m from c_1");
+    let mut p = params(100);
+    p.entity_gate_m = Some(gate);
+    p.gate_release_frames = 3;
+    let jump = s.entities[0] + nalgebra::Vector3::new(0.0, 0.6, 0.0);
+    let c1 = |t: usize| Some(if t < 20 { s.entities[0] } else { jump });
+    let est = run_with_c1_from(&s, p, &start, 27, c1);
+    let f1 = |t: usize| left_hand(&s, &est[t].mean);
+
+    // Unlocked: nothing gated although the last estimate was beyond the gate.
+    for t in 1..=3 {
+        let d = (c1(t).unwrap() - f1(t - 1)).norm();
+        assert!(d > gate, "frame {t}: c_1 {d} m from the last f_1");
+    }
+    for (t, e) in est.iter().enumerate().take(20) {
+        assert_eq!(e.gated, [false; 3], "frame {t}");
+    }
+    let took = (f1(19) - s.entities[0]).norm();
+    assert!(took < 0.1, "the hand is {took} m from c_1 after 20 frames");
+    assert!(
+        (0..20).any(|t| (f1(t) - s.entities[0]).norm() <= 0.25 * gate),
+        "never within the lock distance"
+    );
+
+    // Locked: the jump is gated for gate_release_frames frames, then let through.
+    for t in 20..23 {
+        let d = (jump - f1(t - 1)).norm();
+        assert!(d > gate, "frame {t}: c_1 {d} m from the last f_1");
+    }
+    for (t, e) in est.iter().enumerate().skip(20) {
+        assert_eq!(e.gated, [(20..23).contains(&t), false, false], "frame {t}");
+    }
+}
