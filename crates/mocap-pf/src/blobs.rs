@@ -1859,9 +1859,15 @@ impl StereoBlobTracker {
             }
         }
         let bp = self.params.blob;
-        // Extract both first so that a bad mask leaves the trackers untouched.
-        self.extract_left.extract(left_mask, width, height, &bp)?;
-        self.extract_right.extract(right_mask, width, height, &bp)?;
+        // Extract both first (concurrently) so that a bad mask leaves the trackers
+        // untouched.
+        let (ex_l, ex_r) = (&mut self.extract_left, &mut self.extract_right);
+        let (done_l, done_r) = rayon::join(
+            || ex_l.extract(left_mask, width, height, &bp),
+            || ex_r.extract(right_mask, width, height, &bp),
+        );
+        done_l?;
+        done_r?;
         self.track_left.update(self.extract_left.blobs())?;
         self.track_right.update(self.extract_right.blobs())?;
         self.after_tracking(left_foreground.map(|fg| ShirtMask { fg, width, height }))
