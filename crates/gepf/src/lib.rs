@@ -1,13 +1,11 @@
 #![doc = include_str!("../README.md")]
 
-/// Errors of `gepf`.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum Error {
-    /// An error from `oac-core` (input validation, geometry, files).
-    #[error(transparent)]
-    Core(#[from] oac_core::Error),
-}
+pub mod body;
+pub mod error;
+pub mod gauss_newton;
+pub mod icp;
 
-/// `Result` with this crate's [`Error`].
-pub type Result<T, E = Error> = std::result::Result<T, E>;
+pub use body::{ArticulatedBody, BodyWorkspace, Column};
+pub use error::{Error, Result};
+pub use gauss_newton::{Correspondence, GaussNewton, GnParams, GnReport, Moments};
+pub use icp::{GradientTracker, IcpParams, TrackReport};
