@@ -99,6 +99,9 @@ pub struct ArticulatedBody {
     /// Per configuration index: limits (`±∞` for continuous joints and the base).
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// World pose of the base's reference frame (the `_tx` joint's frame; no DOF lies
+    /// above the base, so it is constant).
+    base_frame: Isometry3<f64>,
 }
 
 /// Per-pose state of an [`ArticulatedBody`]: kinematics and shape poses.
@@ -230,6 +233,12 @@ impl ArticulatedBody {
                 upper[k] = l.upper;
             }
         }
+        let mut state = model.new_state();
+        model.forward(&model.neutral_configuration(), &mut state)?;
+        let base_frame = state
+            .joint_frame(base_joint)
+            .copied()
+            .unwrap_or_else(Isometry3::identity);
         Ok(Self {
             model,
             shapes,
@@ -240,6 +249,7 @@ impl ArticulatedBody {
             chains,
             lower,
             upper,
+            base_frame,
         })
     }
 
@@ -279,6 +289,53 @@ impl ArticulatedBody {
     /// continuous joints).
     pub fn limits(&self) -> (&[f64], &[f64]) {
         (&self.lower, &self.upper)
+    }
+
+    /// The base's world pose `B = F · T(t) · R_z R_y R_x` for configuration `q` (`F`:
+    /// the floating joint's frame), without forward kinematics of the limbs.
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`] for a configuration of the wrong length.
+    pub fn base_pose(&self, q: &[f64]) -> Result<Isometry3<f64>> {
+        if q.len() != self.dof() {
+            return Err(Error::DimensionMismatch {
+                what: "configuration",
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        let [tx, ty, tz, rz, ry, rx] = self.base_dofs;
+        Ok(self.base_frame
+            * Isometry3::from_parts(
+                Translation3::new(q[tx], q[ty], q[tz]),
+                UnitQuaternion::from_rotation_matrix(&rotation_zyx(q[rz], q[ry], q[rx])),
+            ))
+    }
+
+    /// The update (module docs) that takes configuration `from` to `to`: base
+    /// `δt = t_to − t_from`, `δω = log(R_to R_fromᵀ)`, joints `θ_to − θ_from`; into
+    /// `out` (length [`ArticulatedBody::dof`]). For configurations within the joint
+    /// limits, `apply(from, difference(to, from))` gives `to`.
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`] for vectors of the wrong length.
+    pub fn difference(&self, to: &[f64], from: &[f64], out: &mut [f64]) -> Result<()> {
+        if out.len() != self.dof() {
+            return Err(Error::DimensionMismatch {
+                what: "update",
+                expected: self.dof(),
+                got: out.len(),
+            });
+        }
+        let (a, b) = (self.base_pose(to)?, self.base_pose(from)?);
+        let dt = a.translation.vector - b.translation.vector;
+        let dw = (a.rotation * b.rotation.inverse()).scaled_axis();
+        out[..3].copy_from_slice(dt.as_slice());
+        out[3..6].copy_from_slice(dw.as_slice());
+        for (i, &k) in self.joint_dofs.iter().enumerate() {
+            out[BASE_PARAMS + i] = to[k] - from[k];
+        }
+        Ok(())
     }
 
     /// A workspace for [`ArticulatedBody::pose`].

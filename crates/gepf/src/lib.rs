@@ -2,10 +2,14 @@
 
 pub mod body;
 pub mod error;
+pub mod filter;
 pub mod gauss_newton;
 pub mod icp;
+pub mod sim;
 
 pub use body::{ArticulatedBody, BodyWorkspace, Column};
 pub use error::{Error, Result};
+pub use filter::{Gepf, GepfEstimate, GepfParams, Hypothesis};
 pub use gauss_newton::{Correspondence, GaussNewton, GnParams, GnReport, Moments};
 pub use icp::{GradientTracker, IcpParams, TrackReport};
+pub use sim::{DepthFrame, DepthParams, DepthSensor};
