@@ -480,6 +480,18 @@ impl ArticulatedBody {
                 value,
             });
         }
+        if delta[..BASE_PARAMS].iter().any(|&v| v != 0.0) {
+            self.apply_base(q, delta, ws);
+        }
+        for (i, &k) in self.joint_dofs.iter().enumerate() {
+            q[k] = (q[k] + delta[BASE_PARAMS + i]).clamp(self.lower[k], self.upper[k]);
+        }
+        Ok(())
+    }
+
+    /// The base part of [`ArticulatedBody::apply`] (a zero base update leaves the
+    /// base's entries untouched, bit for bit).
+    fn apply_base(&self, q: &mut [f64], delta: &[f64], ws: &BodyWorkspace) {
         let frame = ws
             .state
             .joint_frame(self.base_joint)
@@ -507,10 +519,6 @@ impl ArticulatedBody {
         q[rz] = yaw;
         q[ry] = pitch;
         q[rx] = roll;
-        for (i, &k) in self.joint_dofs.iter().enumerate() {
-            q[k] = (q[k] + delta[BASE_PARAMS + i]).clamp(self.lower[k], self.upper[k]);
-        }
-        Ok(())
     }
 }
 

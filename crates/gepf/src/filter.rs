@@ -284,6 +284,23 @@ impl Gepf {
         &self.params
     }
 
+    /// Holds update parameters fixed (indices into the update vector, see
+    /// [`crate::body`]): no descent ([`GradientTracker::set_fixed`]) and no propagation
+    /// noise moves them. Call before the first step.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for an index beyond the update length.
+    pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<()> {
+        self.tracker.set_fixed(fixed)?;
+        for h in &mut self.hypotheses {
+            for &k in fixed {
+                h.covariance.row_mut(k).fill(0.0);
+                h.covariance.column_mut(k).fill(0.0);
+            }
+        }
+        Ok(())
+    }
+
     /// The hypotheses after the last step (before the first: the initial pose).
     pub fn hypotheses(&self) -> &[Hypothesis] {
         &self.hypotheses
@@ -338,7 +355,12 @@ impl Gepf {
                     };
                     body.pose(&q, ws)?;
                     let z = DVector::from_fn(dof, |_, _| StandardNormal.sample(&mut rng));
-                    let noise = &factors[p] * z;
+                    let mut noise = &factors[p] * z;
+                    for (v, &f) in noise.iter_mut().zip(tracker.fixed()) {
+                        if f {
+                            *v = 0.0;
+                        }
+                    }
                     body.apply(&mut q, noise.as_slice(), ws)?;
                     let before = q.clone();
                     let report = tracker.track_checked(body, points, &mut q)?;
@@ -382,7 +404,13 @@ impl Gepf {
             } else {
                 parent.covariance.clone()
             } * decay;
+            let fixed = self.tracker.fixed();
             for k in 0..body.dof() {
+                if fixed.get(k).copied().unwrap_or(false) {
+                    sigma.row_mut(k).fill(0.0);
+                    sigma.column_mut(k).fill(0.0);
+                    continue;
+                }
                 let floor = if k < 3 {
                     self.params.min_sigma_m
                 } else {

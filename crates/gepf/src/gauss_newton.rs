@@ -373,6 +373,8 @@ pub struct GnReport {
 #[derive(Debug, Clone)]
 pub struct GaussNewton {
     params: GnParams,
+    /// Update parameters held fixed ([`GaussNewton::set_fixed`]).
+    fixed: Vec<bool>,
     h: DMatrix<f64>,
     g: DVector<f64>,
     scratch: NormalScratch,
@@ -390,6 +392,7 @@ impl GaussNewton {
         let n = body.dof();
         Ok(Self {
             params,
+            fixed: vec![false; n],
             h: DMatrix::zeros(n, n),
             g: DVector::zeros(n),
             scratch: NormalScratch::default(),
@@ -401,6 +404,46 @@ impl GaussNewton {
     /// The settings.
     pub fn params(&self) -> &GnParams {
         &self.params
+    }
+
+    /// Holds the update parameters `fixed` (indices into the update vector, see
+    /// [`crate::body`]) at zero: their rows and columns of the normal equations are
+    /// replaced by the identity and their gradient by 0, so only the others are
+    /// estimated (e.g. the four arm DOFs of the paper's §5 with the body known).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for an index beyond the update length.
+    pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<()> {
+        let n = self.fixed.len();
+        if let Some(&k) = fixed.iter().find(|&&k| k >= n) {
+            return Err(Error::OutOfRange {
+                what: "fixed update parameter",
+                index: k,
+                len: n,
+            });
+        }
+        self.fixed.fill(false);
+        for &k in fixed {
+            self.fixed[k] = true;
+        }
+        Ok(())
+    }
+
+    /// Which update parameters are held fixed.
+    pub fn fixed(&self) -> &[bool] {
+        &self.fixed
+    }
+
+    /// Zeroes the fixed parameters' rows, columns and gradient (identity diagonal).
+    fn restrict(&mut self) {
+        for (k, &f) in self.fixed.iter().enumerate() {
+            if f {
+                self.h.row_mut(k).fill(0.0);
+                self.h.column_mut(k).fill(0.0);
+                self.h[(k, k)] = 1.0;
+                self.g[k] = 0.0;
+            }
+        }
     }
 
     /// Iterates eq. 4 on the correspondences of `moments` from configuration `q`
@@ -440,6 +483,7 @@ impl GaussNewton {
             converged: false,
         };
         for _ in 0..self.params.max_iterations {
+            self.restrict();
             for k in 0..self.h.nrows() {
                 self.h[(k, k)] += self.params.damping;
             }

@@ -153,6 +153,19 @@ impl GradientTracker {
         &self.params
     }
 
+    /// Holds update parameters fixed ([`GaussNewton::set_fixed`]).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for an index beyond the update length.
+    pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<()> {
+        self.gn.set_fixed(fixed)
+    }
+
+    /// Which update parameters are held fixed.
+    pub fn fixed(&self) -> &[bool] {
+        self.gn.fixed()
+    }
+
     /// The workspace with the pose of the last [`GradientTracker::track`].
     pub fn workspace(&self) -> &BodyWorkspace {
         &self.ws

@@ -296,3 +296,36 @@ fn the_damping_keeps_an_unobserved_limb_still() {
         "the unobserved knee moved"
     );
 }
+
+#[test]
+fn fixed_parameters_do_not_move() {
+    // The base held fixed (update parameters 0-5), 5 cm off in x: Gauss-Newton leaves
+    // its configuration entries exactly as they are and still moves the joints.
+    let body = ArticulatedBody::full_body().unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let q_true = inner_configuration(&body, &mut rng);
+    let pairs = exact_correspondences(&body, &q_true, 2000);
+    let moments = Moments::new(&pairs, body.model().links().len()).unwrap();
+    let mut q = q_true.clone();
+    let tx = body.base_dofs()[0];
+    q[tx] += 0.05;
+    let k = body.model().dof_index("r_elbow_flex").unwrap();
+    q[k] += 0.2;
+    let start = q.clone();
+    let mut ws = body.new_workspace();
+    let mut gn = GaussNewton::new(&body, GnParams::default()).unwrap();
+    gn.set_fixed(&[0, 1, 2, 3, 4, 5]).unwrap();
+    let report = gn.solve(&body, &moments, &mut q, &mut ws).unwrap();
+    assert!(report.final_cost < report.initial_cost);
+    for &b in &body.base_dofs() {
+        assert_eq!(q[b], start[b], "base entry {b} moved");
+    }
+    assert!(
+        (q[k] - q_true[k]).abs() < 0.5 * 0.2,
+        "the elbow moved towards the truth"
+    );
+    assert!(matches!(
+        gn.set_fixed(&[body.dof()]),
+        Err(Error::OutOfRange { .. })
+    ));
+}
