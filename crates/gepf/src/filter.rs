@@ -317,7 +317,7 @@ impl Gepf {
         let (seed, frame) = (self.seed, self.frame);
         // 2. Parents by systematic resampling of the weights (frame 0: the initial
         // pose for every particle).
-        let parents = systematic(
+        let parents = systematic_resample(
             &self.hypotheses.iter().map(|h| h.weight).collect::<Vec<_>>(),
             n,
             item_rng(seed ^ 0x5157_E4A7, frame).random::<f64>(),
@@ -466,8 +466,9 @@ struct Descended {
 }
 
 /// Systematic resampling: `n` indices into `weights` (normalised or not), offset `u`
-/// in `[0, 1)`.
-fn systematic(weights: &[f64], n: usize, u: f64) -> Vec<usize> {
+/// in `[0, 1)`: index `k` is drawn for every `(u + i) / n` that falls in its share of
+/// the cumulative weight. All-zero weights draw index 0 every time.
+pub fn systematic_resample(weights: &[f64], n: usize, u: f64) -> Vec<usize> {
     let total: f64 = weights.iter().sum();
     if weights.is_empty() {
         return Vec::new();

@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod baseline;
 pub mod body;
 pub mod error;
 pub mod filter;
@@ -7,6 +8,7 @@ pub mod gauss_newton;
 pub mod icp;
 pub mod sim;
 
+pub use baseline::{Condensation, CondensationParams};
 pub use body::{ArticulatedBody, BodyWorkspace, Column};
 pub use error::{Error, Result};
 pub use filter::{Gepf, GepfEstimate, GepfParams, Hypothesis};

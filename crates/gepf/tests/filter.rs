@@ -194,3 +194,67 @@ fn bad_input_is_an_error() {
     assert_eq!(pf.hypotheses().len(), 1);
     let _ = DVector::<f64>::zeros(1);
 }
+
+#[test]
+fn systematic_resampling_known_answer() {
+    use gepf::filter::systematic_resample;
+    // Targets (u + i) / n = 0.125, 0.375, 0.625, 0.875 against the cumulative weights
+    // 0.5, 0.75, 1.0: indices 0, 0, 1, 2.
+    assert_eq!(
+        systematic_resample(&[0.5, 0.25, 0.25], 4, 0.5),
+        vec![0, 0, 1, 2]
+    );
+    // Unnormalised weights give the same draw.
+    assert_eq!(
+        systematic_resample(&[2.0, 1.0, 1.0], 4, 0.5),
+        vec![0, 0, 1, 2]
+    );
+    assert_eq!(systematic_resample(&[0.0, 0.0], 3, 0.2), vec![0, 0, 0]);
+    assert!(systematic_resample(&[], 3, 0.2).is_empty());
+}
+
+#[test]
+fn condensation_baseline_is_thread_independent_and_stays_near_a_static_pose() {
+    use gepf::{Condensation, CondensationParams};
+    let (body, q, mut sensor) = scene();
+    let frame = capture(&body, &mut sensor, &q);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let params = CondensationParams {
+                particles: 30,
+                velocity_factor: 0.0,
+                sigma_rad: 1f64.to_radians(),
+                sigma_m: 0.005,
+                ..CondensationParams::default()
+            };
+            let mut pf = Condensation::new(body.clone(), params, &q, 5).unwrap();
+            (0..3)
+                .map(|_| pf.step(&frame.points).unwrap())
+                .collect::<Vec<_>>()
+        })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2), "1 and 2 threads differ");
+    // Random search around the truth (σ = 1°, 5 mm): the best particle fits the
+    // noise-free points within a few cm (the start pose itself fits them exactly).
+    let (_, msd) = one.last().unwrap();
+    assert!(msd.sqrt() < 0.03, "RMS distance {}", msd.sqrt());
+    assert!(matches!(
+        Condensation::new(
+            body.clone(),
+            CondensationParams {
+                particles: 0,
+                ..CondensationParams::default()
+            },
+            &q,
+            1
+        ),
+        Err(Error::InvalidParameter { .. })
+    ));
+    let mut pf = Condensation::new(body, CondensationParams::default(), &q, 1).unwrap();
+    assert!(matches!(pf.step(&[]), Err(Error::Empty { .. })));
+}
