@@ -754,14 +754,19 @@ impl BodyShapes {
             return None;
         }
         let placed = || self.shapes.iter().zip(&poses.world_from_local).enumerate();
-        // The signed distance to a shape is at least `|p - centre| - bounding radius`.
-        let bound = |s: &BodyShape, pose: &Isometry3<f64>| {
-            (p.coords - pose.translation.vector).norm() - s.bounding_radius
+        // The signed distance to a shape is at least `|p - centre| - bounding radius`:
+        // a shape can be skipped when `|p - centre| > best + radius`, tested on squares
+        // (no square root per shape; the bound is only evaluated where it can prune,
+        // with a relative margin of 1e-9 so rounding never skips a tie).
+        let centre_sq = |pose: &Isometry3<f64>| (p.coords - pose.translation.vector).norm_squared();
+        let beyond = |s: &BodyShape, pose: &Isometry3<f64>, best: f64| {
+            let reach = best + s.bounding_radius;
+            reach >= 0.0 && centre_sq(pose) > reach * reach * (1.0 + 1e-9) + 1e-18
         };
-        // Start from the shape with the lowest bound, then visit only shapes whose
-        // bound beats the best distance so far.
-        let (first, _) = placed().fold((None, f64::INFINITY), |(arg, min), (i, (s, pose))| {
-            let b = bound(s, pose);
+        // Start from the shape whose centre is nearest (any start is correct; a near
+        // one prunes most), then visit only shapes that can beat the best so far.
+        let (first, _) = placed().fold((None, f64::INFINITY), |(arg, min), (i, (_, pose))| {
+            let b = centre_sq(pose);
             if b < min || arg.is_none() {
                 (Some(i), b)
             } else {
@@ -776,7 +781,7 @@ impl BodyShapes {
             p,
         );
         for (i, (s, pose)) in placed() {
-            if i == first || bound(s, pose) > best.distance {
+            if i == first || beyond(s, pose, best.distance) {
                 continue;
             }
             let c = Self::project_world(s, i, pose, p);

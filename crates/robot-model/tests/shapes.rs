@@ -620,3 +620,45 @@ fn buried_samples_are_removed() {
         assert!(d >= 1.0, "{s:?} lies inside the other sphere");
     }
 }
+
+#[test]
+fn pruned_closest_point_equals_the_exhaustive_minimum() {
+    // Known answer by exhaustion: the pruned search over all shapes must return the
+    // smallest signed distance of `closest_point_on_shape` over every shape (lowest
+    // index on ties), for points in, on and around a posed full body.
+    let path = format!(
+        "{}/../../datasets/models/human_full_body.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let model = Model::from_urdf_file(path).unwrap();
+    let shapes = BodyShapes::new(&model).unwrap();
+    let mut rng = rng_from_seed(17);
+    use rand::RngExt;
+    for _ in 0..5 {
+        let q = model.random_configuration(&mut rng);
+        let mut state = model.new_state();
+        model.forward(&q, &mut state).unwrap();
+        let poses = shapes.poses(&state).unwrap();
+        let base = state.link_poses()[1].translation.vector;
+        for _ in 0..400 {
+            let p = Point3::from(
+                base + Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.2..1.2),
+                ),
+            );
+            let got = shapes.closest_point(&poses, &p).unwrap();
+            let mut best: Option<SurfacePoint> = None;
+            for k in 0..shapes.shape_count() {
+                let c = shapes.closest_point_on_shape(&poses, k, &p).unwrap();
+                if best.is_none_or(|b| c.distance < b.distance) {
+                    best = Some(c);
+                }
+            }
+            let best = best.unwrap();
+            assert_eq!(got.shape, best.shape, "at {p}");
+            assert_eq!(got.distance, best.distance, "at {p}");
+        }
+    }
+}
