@@ -5,6 +5,7 @@
 pub mod azad2007;
 pub mod figure;
 pub mod gen;
+pub mod grest2007;
 pub mod herzog2007;
 pub mod herzog2008;
 pub mod martinez2008;

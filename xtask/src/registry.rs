@@ -118,7 +118,7 @@ pub const PAPERS: &[Paper] = &[
         title: "Grest & Krüger, Gradient-enhanced particle filter for vision-based motion capture (2007)",
         krate: "gepf",
         issue: 9,
-        eval: None,
+        eval: Some(crate::grest2007::eval),
     },
     Paper {
         id: "romero2008",

@@ -3,6 +3,7 @@
 pub mod baseline;
 pub mod body;
 pub mod error;
+pub mod eval;
 pub mod filter;
 pub mod gauss_newton;
 pub mod icp;
