@@ -71,6 +71,12 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     let body = ArticulatedBody::full_body()?;
     let noisy = run_arm(&body, &config, 0.15, item_seed(SEED, 1))?;
     let clean = run_arm(&body, &config, 0.0, item_seed(SEED, 2))?;
+    // A variant beyond the paper: residuals weighted by the sensor's anisotropic noise.
+    let weighted_config = ArmConfig {
+        noise_weighted: true,
+        ..config.clone()
+    };
+    let weighted = run_arm(&body, &weighted_config, 0.15, item_seed(SEED, 1))?;
     let per_particle_s = time_per_particle(&body, 5, item_seed(SEED, 3))?;
 
     let mut metrics = BTreeMap::new();
@@ -106,6 +112,14 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     metrics.insert(
         "arm_noisefree_gepf_err_mean_deg".into(),
         error_metric(m(&clean.gepf_best_err_deg)),
+    );
+    metrics.insert(
+        "arm_weighted_gn_err_mean_deg".into(),
+        error_metric(m(&weighted.gn_err_deg)),
+    );
+    metrics.insert(
+        "arm_weighted_gepf_err_mean_deg".into(),
+        error_metric(m(&weighted.gepf_best_err_deg)),
     );
     metrics.insert(
         "ms_per_particle_24dof_10k".into(),
@@ -154,7 +168,14 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
                 "ms / frame, gradient tracking".into(),
                 "ms / frame, GEPF (all threads)".into(),
             ],
-            rows: vec![row("σ_depth = 15 cm, σ_lateral = 1 cm", &noisy), row("none", &clean)],
+            rows: vec![
+                row("σ_depth = 15 cm, σ_lateral = 1 cm", &noisy),
+                row("none", &clean),
+                row(
+                    "σ_depth = 15 cm, residuals weighted by the noise (variant)",
+                    &weighted,
+                ),
+            ],
         },
         Table {
             caption: "Time per particle and frame: one gradient tracking (3 ICP rounds) with all 24 DOF free on ≈ 10 000 points".into(),
@@ -194,6 +215,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         format!("§5 protocol: the 24-DOF full body (human_full_body.urdf) 2 m in front of a depth camera at 1.3 m, right arm moving through {ARM_FRAMES} frames (shoulder flexion, abduction, twist, elbow flexion); only the four arm angles are estimated (\"the motion involves four DOF\"), the rest of the body is at its true pose. Both trackers start from the true first pose. Depth data: docs/grest2007-depth-sequences.md."),
         "The paper plots, for the GEPF, the minimum error over all hypotheses (\"the particle with the largest likelihood does not always give the correct pose\"); we report both that and the best-weighted hypothesis, which a user gets.".to_string(),
         "The paper gives its errors only as plots (Figs. 5, 6), so no error metric has a paper value.".to_string(),
+        "Variant beyond the paper (last row, arm_weighted_*): the same run with the residuals of the descent and of the likelihood weighted by the sensor's anisotropic noise, r^T R diag(1, 1, σ_lat²/σ_depth²) R^T r (GaussNewton::set_metric); the protocol's rows use eq. 3's Euclidean cost.".to_string(),
     ];
     if ctx.quick {
         notes.push(format!(

@@ -60,7 +60,8 @@ fn bench(c: &mut Criterion) {
     c.bench_function("gepf/gn_step/24dof", |b| {
         b.iter(|| {
             body.pose(black_box(&q), &mut ws).expect("pose");
-            normal_equations(&body, &moments, &ws, &mut h, &mut g, &mut scratch).expect("normal");
+            normal_equations(&body, &moments, &ws, None, &mut h, &mut g, &mut scratch)
+                .expect("normal");
             let mut a = h.clone();
             for k in 0..n {
                 a[(k, k)] += 0.1;

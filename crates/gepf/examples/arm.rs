@@ -1,8 +1,9 @@
 //! The §5 arm experiment of Grest & Krüger 2007: gradient tracking against the
 //! gradient-enhanced particle filter on synthetic depth data.
 //!
-//! `cargo run --release -p gepf --example arm -- [depth σ in m] [frames]`
-//! (default 0.15 m and the full 176 frames).
+//! `cargo run --release -p gepf --example arm -- [depth σ in m] [frames] [weighted|plain] [σ_w in m]`
+//! (default 0.15 m, the full 176 frames and eq. 3's Euclidean cost; `weighted` weighs
+//! the residuals by the sensor's anisotropic noise).
 
 use gepf::eval::{frames_lost, run_arm, ArmConfig, ArmRun, SEED};
 use gepf::ArticulatedBody;
@@ -12,6 +13,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut config = ArmConfig::new(false);
     if let Some(frames) = std::env::args().nth(2) {
         config.frames = frames.parse()?;
+    }
+    config.noise_weighted = std::env::args().nth(3).is_some_and(|a| a == "weighted");
+    if let Some(sw) = std::env::args().nth(4) {
+        config.gepf.likelihood_sigma_m = sw.parse()?;
     }
     let body = ArticulatedBody::full_body()?;
     let run = run_arm(&body, &config, sigma, SEED)?;

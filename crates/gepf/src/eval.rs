@@ -57,6 +57,10 @@ pub struct ArmConfig {
     pub gepf: GepfParams,
     /// Gradient tracking's settings.
     pub icp: IcpParams,
+    /// Weigh residuals by the sensor's noise (`R diag(1, 1, σ_lat²/σ_depth²) Rᵀ`,
+    /// [`crate::GaussNewton::set_metric`]) in both trackers; `false` is eq. 3's
+    /// Euclidean cost.
+    pub noise_weighted: bool,
 }
 
 impl ArmConfig {
@@ -75,6 +79,7 @@ impl ArmConfig {
                 ..GepfParams::default()
             },
             icp: IcpParams::default(),
+            noise_weighted: false,
         }
     }
 }
@@ -231,6 +236,20 @@ pub fn run_arm(
     gn.set_fixed(&fixed)?;
     let mut pf = Gepf::new(body.clone(), config.gepf, &truth[0], item_seed(seed, 1))?;
     pf.set_fixed(&fixed)?;
+    if config.noise_weighted && depth_sigma_m > 0.0 {
+        let r = sensor
+            .camera()
+            .world_from_camera()
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
+        let ratio = (config.depth.lateral_sigma_m / depth_sigma_m).powi(2);
+        let metric = r
+            * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, ratio))
+            * r.transpose();
+        gn.set_metric(Some(metric))?;
+        pf.set_metric(Some(metric))?;
+    }
     let mut gn_q = truth[0].clone();
     let mut state = m.new_state();
     let mut frame = DepthFrame::default();

@@ -301,6 +301,15 @@ impl Gepf {
         Ok(())
     }
 
+    /// Weighs the residuals of the descent and of the likelihood by `metric`
+    /// ([`GradientTracker::set_metric`]).
+    ///
+    /// # Errors
+    /// As [`crate::GaussNewton::set_metric`].
+    pub fn set_metric(&mut self, metric: Option<nalgebra::Matrix3<f64>>) -> Result<()> {
+        self.tracker.set_metric(metric)
+    }
+
     /// The hypotheses after the last step (before the first: the initial pose).
     pub fn hypotheses(&self) -> &[Hypothesis] {
         &self.hypotheses

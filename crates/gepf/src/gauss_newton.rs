@@ -46,6 +46,8 @@ pub struct LinkMoments {
     pub sum_observed: Vector3<f64>,
     /// `Σ |p̃_i|²`.
     pub sum_observed_sq: f64,
+    /// `Σ p̃_i p̃_iᵀ` (for a weighted metric, [`GaussNewton::set_metric`]).
+    pub sum_observed_outer: Matrix3<f64>,
 }
 
 /// The moments of a set of correspondences, per link (links in increasing order).
@@ -90,6 +92,7 @@ impl Moments {
                 sum_local_observed: Matrix3::zeros(),
                 sum_observed: Vector3::zeros(),
                 sum_observed_sq: 0.0,
+                sum_observed_outer: Matrix3::zeros(),
             });
             let (l, o) = (c.local.coords, c.observed.coords);
             m.n += 1.0;
@@ -98,6 +101,7 @@ impl Moments {
             m.sum_local_observed += l * o.transpose();
             m.sum_observed += o;
             m.sum_observed_sq += o.norm_squared();
+            m.sum_observed_outer += o * o.transpose();
         }
         Ok(Self {
             links: per_link.into_iter().flatten().collect(),
@@ -138,6 +142,8 @@ struct WorldMoments {
     /// `Σ p̃_i`.
     t1: Vector3<f64>,
     sum_observed_sq: f64,
+    /// `Σ p̃_i p̃_iᵀ`.
+    p2: Matrix3<f64>,
 }
 
 fn world_moments(m: &LinkMoments, ws: &BodyWorkspace) -> Option<WorldMoments> {
@@ -155,7 +161,56 @@ fn world_moments(m: &LinkMoments, ws: &BodyWorkspace) -> Option<WorldMoments> {
         c: r * m.sum_local_observed + t * m.sum_observed.transpose(),
         t1: m.sum_observed,
         sum_observed_sq: m.sum_observed_sq,
+        p2: m.sum_observed_outer,
     })
+}
+
+/// `[a]×`, the cross-product matrix.
+fn cross_matrix(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// `Σ_i col_a(p_i)ᵀ M col_b(p_i)` from a link's world moments.
+fn pair_sum_metric(w: &WorldMoments, a: &Column, b: &Column, m: &Matrix3<f64>) -> f64 {
+    match (a, b) {
+        (Column::Constant(u), Column::Constant(v)) => w.n * u.dot(&(m * v)),
+        (Column::Constant(u), Column::Rotation { axis, origin })
+        | (Column::Rotation { axis, origin }, Column::Constant(u)) => {
+            (m * u).dot(&axis.cross(&(w.s1 - origin.coords * w.n)))
+        }
+        (
+            Column::Rotation { axis: a, origin: o },
+            Column::Rotation {
+                axis: b,
+                origin: o2,
+            },
+        ) => {
+            let (o, o2) = (o.coords, o2.coords);
+            // Σ (p − o)ᵀ N (p − o') = tr(N Σ (p − o')(p − o)ᵀ), N = [a]×ᵀ M [b]×.
+            let n = cross_matrix(a).transpose() * m * cross_matrix(b);
+            let outer =
+                w.s2 - w.s1 * o.transpose() - o2 * w.s1.transpose() + o2 * o.transpose() * w.n;
+            (n * outer).trace()
+        }
+    }
+}
+
+/// `Σ_i col(p_i)ᵀ M (p_i − p̃_i)` from a link's world moments.
+fn gradient_sum_metric(w: &WorldMoments, col: &Column, m: &Matrix3<f64>) -> f64 {
+    match col {
+        Column::Constant(u) => (m * u).dot(&(w.s1 - w.t1)),
+        Column::Rotation { axis, origin } => {
+            let o = origin.coords;
+            // Σ (p − o)ᵀ [a]×ᵀ M (p − p̃) = tr([a]×ᵀ M Σ (p − p̃)(p − o)ᵀ).
+            let r_outer = w.s2 - w.s1 * o.transpose() - w.c.transpose() + w.t1 * o.transpose();
+            (cross_matrix(axis).transpose() * m * r_outer).trace()
+        }
+    }
+}
+
+/// `Σ_i (p_i − p̃_i)ᵀ M (p_i − p̃_i)` from a link's world moments.
+fn cost_metric(w: &WorldMoments, m: &Matrix3<f64>) -> f64 {
+    (m * (w.s2 - w.c - w.c.transpose() + w.p2)).trace()
 }
 
 /// `Σ_i col_a(p_i) · col_b(p_i)` from a link's world moments.
@@ -217,6 +272,7 @@ pub fn normal_equations(
     body: &ArticulatedBody,
     moments: &Moments,
     ws: &BodyWorkspace,
+    metric: Option<&Matrix3<f64>>,
     h: &mut DMatrix<f64>,
     g: &mut DVector<f64>,
     scratch: &mut NormalScratch,
@@ -229,13 +285,22 @@ pub fn normal_equations(
         let Some(w) = world_moments(m, ws) else {
             continue;
         };
-        cost += w.s2.trace() - 2.0 * w.c.trace() + w.sum_observed_sq;
+        cost += match metric {
+            Some(mm) => cost_metric(&w, mm),
+            None => w.s2.trace() - 2.0 * w.c.trace() + w.sum_observed_sq,
+        };
         body.link_columns(ws, m.link, &mut scratch.columns)?;
         let cols = &scratch.columns;
         for (i, (pa, ca)) in cols.iter().enumerate() {
-            g[*pa] += gradient_sum(&w, ca);
+            g[*pa] += match metric {
+                Some(mm) => gradient_sum_metric(&w, ca, mm),
+                None => gradient_sum(&w, ca),
+            };
             for (pb, cb) in &cols[i..] {
-                let v = pair_sum(&w, ca, cb);
+                let v = match metric {
+                    Some(mm) => pair_sum_metric(&w, ca, cb, mm),
+                    None => pair_sum(&w, ca, cb),
+                };
                 h[(*pa, *pb)] += v;
                 if pa != pb {
                     h[(*pb, *pa)] += v;
@@ -256,9 +321,11 @@ pub fn normal_equations_direct(
     body: &ArticulatedBody,
     correspondences: &[Correspondence],
     ws: &BodyWorkspace,
+    metric: Option<&Matrix3<f64>>,
     h: &mut DMatrix<f64>,
     g: &mut DVector<f64>,
 ) -> Result<f64> {
+    let m = metric.copied().unwrap_or_else(Matrix3::identity);
     check_buffers(body, h, g)?;
     h.fill(0.0);
     g.fill(0.0);
@@ -274,12 +341,13 @@ pub fn normal_equations_direct(
         })?;
         let p = pose * c.local;
         let r = p - c.observed;
-        cost += r.norm_squared();
+        cost += r.dot(&(m * r));
         body.point_jacobian(ws, c.link, &p, &mut scratch, &mut jac)?;
         for a in 0..n {
-            g[a] += jac[a].dot(&r);
+            let mja = m * jac[a];
+            g[a] += mja.dot(&r);
             for b in 0..n {
-                h[(a, b)] += jac[a].dot(&jac[b]);
+                h[(a, b)] += mja.dot(&jac[b]);
             }
         }
     }
@@ -375,6 +443,8 @@ pub struct GaussNewton {
     params: GnParams,
     /// Update parameters held fixed ([`GaussNewton::set_fixed`]).
     fixed: Vec<bool>,
+    /// The residual metric `M` ([`GaussNewton::set_metric`]; `None`: Euclidean).
+    metric: Option<Matrix3<f64>>,
     h: DMatrix<f64>,
     g: DVector<f64>,
     scratch: NormalScratch,
@@ -393,6 +463,7 @@ impl GaussNewton {
         Ok(Self {
             params,
             fixed: vec![false; n],
+            metric: None,
             h: DMatrix::zeros(n, n),
             g: DVector::zeros(n),
             scratch: NormalScratch::default(),
@@ -434,6 +505,41 @@ impl GaussNewton {
         &self.fixed
     }
 
+    /// Weighs residuals by the symmetric positive semi-definite `metric` `M`: the cost
+    /// becomes `Σ r_iᵀ M r_i` (the negative log-likelihood of anisotropic Gaussian
+    /// noise with inverse covariance ∝ `M`, e.g. a depth camera's
+    /// `R diag(1, 1, σ_lat²/σ_depth²) Rᵀ`); `None` restores eq. 3's Euclidean cost.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] for a non-finite entry, [`Error::InvalidParameter`] for an
+    /// asymmetric matrix.
+    pub fn set_metric(&mut self, metric: Option<Matrix3<f64>>) -> Result<()> {
+        if let Some(m) = &metric {
+            if let Some((i, v)) = m.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(Error::NonFinite {
+                    what: "residual metric",
+                    index: i,
+                    value: *v,
+                });
+            }
+            let asym = (m - m.transpose()).amax();
+            if asym > 1e-12 * m.amax().max(1.0) {
+                return Err(Error::InvalidParameter {
+                    name: "residual metric asymmetry",
+                    value: asym,
+                    reason: "must be symmetric",
+                });
+            }
+        }
+        self.metric = metric;
+        Ok(())
+    }
+
+    /// The residual metric (`None`: Euclidean).
+    pub fn metric(&self) -> Option<&Matrix3<f64>> {
+        self.metric.as_ref()
+    }
+
     /// Zeroes the fixed parameters' rows, columns and gradient (identity diagonal).
     fn restrict(&mut self) {
         for (k, &f) in self.fixed.iter().enumerate() {
@@ -471,6 +577,7 @@ impl GaussNewton {
             body,
             moments,
             ws,
+            self.metric.as_ref(),
             &mut self.h,
             &mut self.g,
             &mut self.scratch,
@@ -508,6 +615,7 @@ impl GaussNewton {
                 body,
                 moments,
                 &self.ws_trial,
+                self.metric.as_ref(),
                 &mut self.h,
                 &mut self.g,
                 &mut self.scratch,

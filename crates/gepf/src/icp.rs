@@ -166,6 +166,15 @@ impl GradientTracker {
         self.gn.fixed()
     }
 
+    /// Weighs the residuals by `metric` ([`GaussNewton::set_metric`]); the reports'
+    /// costs and mean squared residuals are then in that metric.
+    ///
+    /// # Errors
+    /// As [`GaussNewton::set_metric`].
+    pub fn set_metric(&mut self, metric: Option<nalgebra::Matrix3<f64>>) -> Result<()> {
+        self.gn.set_metric(metric)
+    }
+
     /// The workspace with the pose of the last [`GradientTracker::track`].
     pub fn workspace(&self) -> &BodyWorkspace {
         &self.ws

@@ -189,31 +189,51 @@ fn moment_normal_equations_equal_the_point_by_point_sums() {
     let mut ws = body.new_workspace();
     body.pose(&q, &mut ws).unwrap();
     let n = body.dof();
-    let (mut h1, mut g1) = (DMatrix::zeros(n, n), DVector::zeros(n));
-    let (mut h2, mut g2) = (DMatrix::zeros(n, n), DVector::zeros(n));
-    let c1 = normal_equations(
+    // The Euclidean cost of eq. 3 and an anisotropic metric (a depth camera looking
+    // along a tilted axis, depth weighted 1/225 of lateral).
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.2, 1.0));
+    let r = nalgebra::Rotation3::rotation_between(&Vector3::z(), &axis).unwrap();
+    let metric = r.matrix()
+        * nalgebra::Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 1.0 / 225.0))
+        * r.matrix().transpose();
+    for metric in [None, Some(metric)] {
+        let (mut h1, mut g1) = (DMatrix::zeros(n, n), DVector::zeros(n));
+        let (mut h2, mut g2) = (DMatrix::zeros(n, n), DVector::zeros(n));
+        let c1 = normal_equations(
+            &body,
+            &moments,
+            &ws,
+            metric.as_ref(),
+            &mut h1,
+            &mut g1,
+            &mut NormalScratch::default(),
+        )
+        .unwrap();
+        let c2 =
+            normal_equations_direct(&body, &pairs, &ws, metric.as_ref(), &mut h2, &mut g2).unwrap();
+        assert!(c2 > 0.01, "the poses differ ({c2})");
+        let scale = h2.amax();
+        assert!((c1 - c2).abs() < 1e-9 * c2, "cost {c1} vs {c2}");
+        assert!(
+            (&h1 - &h2).amax() < 1e-9 * scale,
+            "JᵀJ differs by {}",
+            (&h1 - &h2).amax()
+        );
+        assert!(
+            (&g1 - &g2).amax() < 1e-9 * g2.amax(),
+            "Jᵀr differs by {}",
+            (&g1 - &g2).amax()
+        );
+    }
+    let c2 = normal_equations_direct(
         &body,
-        &moments,
+        &pairs,
         &ws,
-        &mut h1,
-        &mut g1,
-        &mut NormalScratch::default(),
+        None,
+        &mut DMatrix::zeros(n, n),
+        &mut DVector::zeros(n),
     )
     .unwrap();
-    let c2 = normal_equations_direct(&body, &pairs, &ws, &mut h2, &mut g2).unwrap();
-    assert!(c2 > 1.0, "the poses differ ({c2} m²)");
-    let scale = h2.amax();
-    assert!((c1 - c2).abs() < 1e-9 * c2, "cost {c1} vs {c2}");
-    assert!(
-        (&h1 - &h2).amax() < 1e-9 * scale,
-        "JᵀJ differs by {}",
-        (&h1 - &h2).amax()
-    );
-    assert!(
-        (&g1 - &g2).amax() < 1e-9 * g2.amax(),
-        "Jᵀr differs by {}",
-        (&g1 - &g2).amax()
-    );
     assert!((moments.cost(&ws) - c2).abs() < 1e-9 * c2);
 }
 
@@ -328,4 +348,25 @@ fn fixed_parameters_do_not_move() {
         gn.set_fixed(&[body.dof()]),
         Err(Error::OutOfRange { .. })
     ));
+}
+
+#[test]
+fn a_bad_residual_metric_is_an_error() {
+    let body = ArticulatedBody::full_body().unwrap();
+    let mut gn = GaussNewton::new(&body, GnParams::default()).unwrap();
+    let mut m = nalgebra::Matrix3::identity();
+    m[(0, 1)] = 0.5;
+    assert!(matches!(
+        gn.set_metric(Some(m)),
+        Err(Error::InvalidParameter { .. })
+    ));
+    m[(0, 1)] = f64::NAN;
+    assert!(matches!(
+        gn.set_metric(Some(m)),
+        Err(Error::NonFinite { .. })
+    ));
+    assert!(gn.metric().is_none(), "a rejected metric is not kept");
+    gn.set_metric(Some(nalgebra::Matrix3::from_diagonal_element(2.0)))
+        .unwrap();
+    assert!(gn.metric().is_some());
 }
