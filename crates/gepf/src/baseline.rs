@@ -151,18 +151,7 @@ impl Condensation {
     /// # Errors
     /// [`Error::OutOfRange`] for an index beyond the update length.
     pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<()> {
-        let n = self.fixed.len();
-        if let Some(&k) = fixed.iter().find(|&&k| k >= n) {
-            return Err(Error::OutOfRange {
-                what: "fixed update parameter",
-                index: k,
-                len: n,
-            });
-        }
-        self.fixed.fill(false);
-        for &k in fixed {
-            self.fixed[k] = true;
-        }
+        self.fixed = crate::gauss_newton::fixed_mask(self.fixed.len(), fixed)?;
         Ok(())
     }
 

@@ -163,14 +163,10 @@ pub struct ArmRun {
     pub gepf_s_per_frame: f64,
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len().max(1) as f64
-}
-
 impl ArmRun {
-    /// Mean of a per-frame series.
+    /// Mean of a per-frame series (0 for none).
     pub fn mean(v: &[f64]) -> f64 {
-        mean(v)
+        v.iter().sum::<f64>() / v.len().max(1) as f64
     }
 }
 

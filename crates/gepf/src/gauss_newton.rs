@@ -165,11 +165,6 @@ fn world_moments(m: &LinkMoments, ws: &BodyWorkspace) -> Option<WorldMoments> {
     })
 }
 
-/// `[a]×`, the cross-product matrix.
-fn cross_matrix(a: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
-}
-
 /// `Σ_i col_a(p_i)ᵀ M col_b(p_i)` from a link's world moments.
 fn pair_sum_metric(w: &WorldMoments, a: &Column, b: &Column, m: &Matrix3<f64>) -> f64 {
     match (a, b) {
@@ -187,7 +182,7 @@ fn pair_sum_metric(w: &WorldMoments, a: &Column, b: &Column, m: &Matrix3<f64>) -
         ) => {
             let (o, o2) = (o.coords, o2.coords);
             // Σ (p − o)ᵀ N (p − o') = tr(N Σ (p − o')(p − o)ᵀ), N = [a]×ᵀ M [b]×.
-            let n = cross_matrix(a).transpose() * m * cross_matrix(b);
+            let n = a.cross_matrix().transpose() * m * b.cross_matrix();
             let outer =
                 w.s2 - w.s1 * o.transpose() - o2 * w.s1.transpose() + o2 * o.transpose() * w.n;
             (n * outer).trace()
@@ -203,7 +198,7 @@ fn gradient_sum_metric(w: &WorldMoments, col: &Column, m: &Matrix3<f64>) -> f64 
             let o = origin.coords;
             // Σ (p − o)ᵀ [a]×ᵀ M (p − p̃) = tr([a]×ᵀ M Σ (p − p̃)(p − o)ᵀ).
             let r_outer = w.s2 - w.s1 * o.transpose() - w.c.transpose() + w.t1 * o.transpose();
-            (cross_matrix(axis).transpose() * m * r_outer).trace()
+            (axis.cross_matrix().transpose() * m * r_outer).trace()
         }
     }
 }
@@ -373,6 +368,22 @@ fn check_buffers(body: &ArticulatedBody, h: &DMatrix<f64>, g: &DVector<f64>) -> 
     Ok(())
 }
 
+/// The mask of `n` update parameters with the indices `fixed` set.
+///
+/// # Errors
+/// [`Error::OutOfRange`] for an index of `n` or more.
+pub fn fixed_mask(n: usize, fixed: &[usize]) -> Result<Vec<bool>> {
+    let mut mask = vec![false; n];
+    for &k in fixed {
+        *mask.get_mut(k).ok_or(Error::OutOfRange {
+            what: "fixed update parameter",
+            index: k,
+            len: n,
+        })? = true;
+    }
+    Ok(mask)
+}
+
 /// Settings of [`GaussNewton`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GnParams {
@@ -485,18 +496,7 @@ impl GaussNewton {
     /// # Errors
     /// [`Error::OutOfRange`] for an index beyond the update length.
     pub fn set_fixed(&mut self, fixed: &[usize]) -> Result<()> {
-        let n = self.fixed.len();
-        if let Some(&k) = fixed.iter().find(|&&k| k >= n) {
-            return Err(Error::OutOfRange {
-                what: "fixed update parameter",
-                index: k,
-                len: n,
-            });
-        }
-        self.fixed.fill(false);
-        for &k in fixed {
-            self.fixed[k] = true;
-        }
+        self.fixed = fixed_mask(self.fixed.len(), fixed)?;
         Ok(())
     }
 
