@@ -396,29 +396,6 @@ pub fn recorded_motion_at_speed(
         Translation3::new(placement.pelvis[0], placement.pelvis[1], 0.0),
         UnitQuaternion::from_axis_angle(&Vector3::z_axis(), placement.yaw_rad),
     );
-    let model = body.model();
-    let mut out = Vec::with_capacity(result.joints.len());
-    for k in 0..result.joints.len() {
-        let Some(q) = result.joints.sample(k) else {
-            continue;
-        };
-        let mut q = q.to_vec();
-        let base = Isometry3::from_parts(
-            Translation3::new(q[0], q[1], q[2]),
-            UnitQuaternion::from_euler_angles(q[5], q[4], q[3]),
-        );
-        let moved = place * base;
-        let (roll, pitch, yaw) = moved.rotation.euler_angles();
-        q[..6].copy_from_slice(&[
-            moved.translation.x,
-            moved.translation.y,
-            moved.translation.z,
-            yaw,
-            pitch,
-            roll,
-        ]);
-        model.clamp(&mut q);
-        out.push(q);
-    }
+    let out = result.placed(body.model(), &place)?;
     Ok((out, result.rms()))
 }

@@ -231,6 +231,46 @@ impl Retargeted {
     pub fn max_residual(&self) -> f64 {
         self.residuals.iter().flatten().copied().fold(0.0, f64::max)
     }
+
+    /// The configurations of every frame with the floating base moved by `place`
+    /// (`world_from_clip_world`: the retargeted base pose `B` becomes `place · B`; e.g. a
+    /// translation on the floor and a yaw turn the clip's performance about its frame-0
+    /// floor point), then clamped to `model`'s limits. The base angles are the
+    /// floating joint's ZYX Euler angles of the moved pose (no unwrapping).
+    ///
+    /// # Errors
+    /// [`Error::UnknownJoint`] if `model` has no floating joint `base`;
+    /// [`Error::JointVectorLength`] if `model` is not the model retargeted onto.
+    pub fn placed(&self, model: &Model, place: &Isometry3<f64>) -> Result<Vec<Vec<f64>>> {
+        use nalgebra::{Translation3, UnitQuaternion};
+        if self.joints.dim() != model.dof() {
+            return Err(Error::JointVectorLength {
+                expected: model.dof(),
+                got: self.joints.dim(),
+            });
+        }
+        let mut base = [0; 6];
+        for (b, n) in base.iter_mut().zip(BASE_DOFS) {
+            *b = model.dof_index(n)?;
+        }
+        let [tx, ty, tz, rz, ry, rx] = base;
+        Ok(self
+            .joints
+            .samples()
+            .map(|q| {
+                let mut q = q.to_vec();
+                let pose = Isometry3::from_parts(
+                    Translation3::new(q[tx], q[ty], q[tz]),
+                    UnitQuaternion::from_euler_angles(q[rx], q[ry], q[rz]),
+                );
+                for (k, v) in base.iter().zip(base_values(&(place * pose), None)) {
+                    q[*k] = v;
+                }
+                model.clamp(&mut q);
+                q
+            })
+            .collect())
+    }
 }
 
 /// Retargets clips onto one model (see the module docs).

@@ -355,3 +355,53 @@ fn bad_settings_are_errors() {
     .unwrap();
     assert_eq!(r.root_scale(), 1.0);
 }
+
+/// `Retargeted::placed` moves the whole performance rigidly: every link pose becomes
+/// `place · pose`, the joint angles are unchanged; a model without the floating base
+/// or of another size is refused.
+#[test]
+fn placed_moves_the_performance_rigidly() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    let model = load("human_full_body.urdf");
+    let kick = clip(KICK).resample(10.0).unwrap();
+    let out = Retargeter::new(&model, RetargetParams::default())
+        .unwrap()
+        .retarget(&kick)
+        .unwrap();
+    let place = Isometry3::from_parts(
+        Translation3::new(2.5, -0.7, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 2.3),
+    );
+    let moved = out.placed(&model, &place).unwrap();
+    assert_eq!(moved.len(), out.joints.len());
+    let (mut a, mut b) = (model.new_state(), model.new_state());
+    let base: Vec<usize> = [
+        "base_tx", "base_ty", "base_tz", "base_rz", "base_ry", "base_rx",
+    ]
+    .iter()
+    .map(|n| model.dof_index(n).unwrap())
+    .collect();
+    for (q, m) in out.joints.samples().zip(&moved) {
+        for k in (0..model.dof()).filter(|k| !base.contains(k)) {
+            assert_eq!(q[k], m[k]);
+        }
+        model.forward(q, &mut a).unwrap();
+        model.forward(m, &mut b).unwrap();
+        // The body's links (not the world link or the base chain's virtual links).
+        let body_links = model
+            .links()
+            .iter()
+            .zip(a.link_poses().iter().zip(b.link_poses()))
+            .filter(|(l, _)| l.name != "world" && !l.name.starts_with("base::"));
+        for (_, (pa, pb)) in body_links {
+            let want = place * pa;
+            assert!((want.translation.vector - pb.translation.vector).norm() < 1e-9);
+            assert!(want.rotation.angle_to(&pb.rotation) < 1e-9);
+        }
+    }
+    let upper = load("human_upper_body.urdf");
+    assert!(matches!(
+        out.placed(&upper, &place),
+        Err(Error::JointVectorLength { .. })
+    ));
+}
