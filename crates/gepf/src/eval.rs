@@ -151,9 +151,14 @@ pub struct ArmRun {
     pub gepf_best_err_deg: Vec<f64>,
     /// Per frame: the smallest error over the GEPF's hypotheses (deg).
     pub gepf_min_err_deg: Vec<f64>,
+    /// Per frame: gradient tracking's absolute error of each of [`ARM_JOINTS`] (deg).
+    pub gn_joint_err_deg: Vec<[f64; 4]>,
+    /// Per frame: the best-weighted GEPF hypothesis' error of each of [`ARM_JOINTS`]
+    /// (deg).
+    pub gepf_joint_err_deg: Vec<[f64; 4]>,
     /// Per frame: hypotheses after merging.
     pub gepf_hypotheses: Vec<usize>,
-    /// Mean points per frame, and mean points on the right arm.
+    /// Mean points per frame.
     pub points_mean: f64,
     /// Mean points per frame on the right arm.
     pub arm_points_mean: f64,
@@ -231,6 +236,8 @@ pub fn run_arm(
         gn_err_deg: Vec::with_capacity(config.frames),
         gepf_best_err_deg: Vec::with_capacity(config.frames),
         gepf_min_err_deg: Vec::with_capacity(config.frames),
+        gn_joint_err_deg: Vec::with_capacity(config.frames),
+        gepf_joint_err_deg: Vec::with_capacity(config.frames),
         gepf_hypotheses: Vec::with_capacity(config.frames),
         points_mean: 0.0,
         arm_points_mean: 0.0,
@@ -259,6 +266,9 @@ pub fn run_arm(
                 .fold(f64::INFINITY, f64::min),
         );
         run.gepf_hypotheses.push(est.hypotheses);
+        let per_joint = |e: &[f64]| arm.map(|k| (e[k] - q[k]).abs().to_degrees());
+        run.gn_joint_err_deg.push(per_joint(&gn_q));
+        run.gepf_joint_err_deg.push(per_joint(&est.best));
     }
     let n = config.frames as f64;
     run.points_mean = points / n;
@@ -301,6 +311,8 @@ pub fn time_per_particle(body: &ArticulatedBody, repeats: usize, seed: u64) -> R
 
 /// Frames of the §6 full-body sequence (7.2 s at 25 Hz).
 pub const BODY_FRAMES: usize = 180;
+/// Frames of the recorded walk sequence (5.2 s, four gait cycles).
+pub const WALK_FRAMES: usize = 130;
 /// Frame rate of the sequences (Hz; the paper's cameras: 25 fps).
 pub const FRAME_RATE_HZ: f64 = 25.0;
 /// The limbs of the full body and their joints (all 18 joint DOF of the 24).
@@ -593,8 +605,10 @@ fn subtree_links(model: &robot_model::Model, joint: &str) -> Result<Vec<bool>> {
 }
 
 /// The error of one estimate against the truth in one frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BodyError {
+    /// Absolute error of every joint of [`LIMBS`], limb by limb (deg).
+    pub joint_deg: Vec<f64>,
     /// Mean absolute angle error of each of [`LIMBS`] (deg).
     pub limb_deg: [f64; 4],
     /// Mean absolute error over all 18 joint angles (deg).
@@ -607,24 +621,22 @@ impl BodyError {
     /// The error of `q` against `truth`.
     pub fn new(body: &ArticulatedBody, limbs: &[Vec<usize>], q: &[f64], truth: &[f64]) -> Self {
         let mut limb_deg = [0.0; 4];
-        let (mut sum, mut n) = (0.0, 0usize);
+        let mut joint_deg = Vec::with_capacity(18);
         for (e, dofs) in limb_deg.iter_mut().zip(limbs) {
-            let s: f64 = dofs
-                .iter()
-                .map(|&k| (q[k] - truth[k]).abs().to_degrees())
-                .sum();
-            *e = s / dofs.len().max(1) as f64;
-            sum += s;
-            n += dofs.len();
+            let start = joint_deg.len();
+            joint_deg.extend(dofs.iter().map(|&k| (q[k] - truth[k]).abs().to_degrees()));
+            *e = joint_deg[start..].iter().sum::<f64>() / dofs.len().max(1) as f64;
         }
+        let joints_deg = joint_deg.iter().sum::<f64>() / joint_deg.len().max(1) as f64;
         let [tx, ty, tz, ..] = body.base_dofs();
         let base_m = ((q[tx] - truth[tx]).powi(2)
             + (q[ty] - truth[ty]).powi(2)
             + (q[tz] - truth[tz]).powi(2))
         .sqrt();
         Self {
+            joint_deg,
             limb_deg,
-            joints_deg: sum / n.max(1) as f64,
+            joints_deg,
             base_m,
         }
     }
