@@ -9,16 +9,18 @@ use crate::registry::EvalContext;
 use crate::report::{Better, Metric, Report, Table};
 use anyhow::Result;
 use gepf::eval::{
-    body_truth, frames_lost, run_arm, run_body, time_per_particle, walk_truth, ArmConfig, ArmRun,
-    BodyConfig, BodyError, BodyRun, ARM_FRAMES, ARM_JOINTS, BODY_FRAMES, LIMBS, LOST_BASE_M,
-    LOST_THRESHOLD_DEG, OCCLUDED_FRACTION, SEED, WALK_FRAMES,
+    body_truth, frames_lost, leg_params, run_arm, run_body, time_per_particle, walk_truth,
+    ArmConfig, ArmRun, BodyConfig, BodyError, BodyRun, ARM_FRAMES, ARM_JOINTS, BODY_FRAMES, LIMBS,
+    LOST_BASE_M, LOST_THRESHOLD_DEG, OCCLUDED_FRACTION, SEED, WALK_FRAMES,
 };
-use gepf::ArticulatedBody;
+use gepf::{ArticulatedBody, DepthLikelihoodParams};
 use oac_core::rng::item_seed;
 use std::collections::BTreeMap;
 
 /// The paper's time per particle: 2 s for 10 000 points and 24 DOF (2 GHz Core 2).
 const PAPER_S_PER_PARTICLE: f64 = 2.0;
+/// The paper's time per particle for 1 000 points and 14 DOF.
+const PAPER_S_PER_PARTICLE_14: f64 = 0.2;
 
 fn error_metric(value: f64) -> Metric {
     Metric {
@@ -123,7 +125,15 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         ..config.clone()
     };
     let weighted = run_arm(&body, &weighted_config, 0.15, item_seed(SEED, 1))?;
-    let per_particle_s = time_per_particle(&body, 5, item_seed(SEED, 3))?;
+    // A second variant: the particles weighted by the depth-map likelihood.
+    let depthlik_config = ArmConfig {
+        depth_likelihood: Some(DepthLikelihoodParams::default()),
+        ..config.clone()
+    };
+    let depthlik = run_arm(&body, &depthlik_config, 0.15, item_seed(SEED, 1))?;
+    let per_particle_s = time_per_particle(&body, 10_000, &[], 5, item_seed(SEED, 3))?;
+    let per_particle_14_s =
+        time_per_particle(&body, 1_000, &leg_params(&body)?, 5, item_seed(SEED, 3))?;
     // §6 and the recorded walk: all 24 DOF.
     let body_config = BodyConfig::new(ctx.quick);
     let turn_truth = body_truth(&body, BODY_FRAMES)?;
@@ -186,8 +196,28 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         error_metric(m(&weighted.gepf_best_err_deg)),
     );
     metrics.insert(
+        "arm_depthlik_gepf_err_mean_deg".into(),
+        error_metric(m(&depthlik.gepf_best_err_deg)),
+    );
+    metrics.insert(
+        "arm_depthlik_gepf_min_err_mean_deg".into(),
+        error_metric(m(&depthlik.gepf_min_err_deg)),
+    );
+    metrics.insert(
+        "arm_depthlik_gepf_frames_lost".into(),
+        frames_metric(frames_lost(&depthlik.gepf_best_err_deg)),
+    );
+    metrics.insert(
         "ms_per_particle_24dof_10k".into(),
         timing(1e3 * per_particle_s, Some(1e3 * PAPER_S_PER_PARTICLE), "ms"),
+    );
+    metrics.insert(
+        "ms_per_particle_14dof_1k".into(),
+        timing(
+            1e3 * per_particle_14_s,
+            Some(1e3 * PAPER_S_PER_PARTICLE_14),
+            "ms",
+        ),
     );
     metrics.insert(
         "arm_gepf_ms_per_frame".into(),
@@ -287,16 +317,29 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
                     "σ_depth = 15 cm, residuals weighted by the noise (variant)",
                     &weighted,
                 ),
+                row(
+                    "σ_depth = 15 cm, GEPF weighted by the depth-map likelihood (variant)",
+                    &depthlik,
+                ),
             ],
         },
         Table {
-            caption: "Time per particle and frame: one gradient tracking (3 ICP rounds) with all 24 DOF free on ≈ 10 000 points".into(),
-            header: vec!["".into(), "paper (2 GHz Core 2)".into(), "ours".into()],
-            rows: vec![vec![
-                "ms per particle".into(),
-                format!("{:.0}", 1e3 * PAPER_S_PER_PARTICLE),
-                format!("{:.1}", 1e3 * per_particle_s),
-            ]],
+            caption: "Time per particle and frame: one gradient tracking (3 ICP rounds) on one core".into(),
+            header: vec!["".into(), "paper (2 GHz Core 2), ms".into(), "ours, ms".into(), "speed-up".into()],
+            rows: vec![
+                vec![
+                    "24 DOF, ≈ 10 000 points".into(),
+                    format!("{:.0}", 1e3 * PAPER_S_PER_PARTICLE),
+                    format!("{:.1}", 1e3 * per_particle_s),
+                    format!("{:.0}×", PAPER_S_PER_PARTICLE / per_particle_s),
+                ],
+                vec![
+                    "14 DOF (legs held), ≈ 1 000 points".into(),
+                    format!("{:.0}", 1e3 * PAPER_S_PER_PARTICLE_14),
+                    format!("{:.2}", 1e3 * per_particle_14_s),
+                    format!("{:.0}×", PAPER_S_PER_PARTICLE_14 / per_particle_14_s),
+                ],
+            ],
         },
         Table {
             caption: "§5 arm sequence, 15 cm depth noise: absolute error per joint (deg), mean / max over the frames".into(),
@@ -413,6 +456,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
                 series("gradient tracking", &noisy.gn_err_deg),
                 series("GEPF, best-weighted", &noisy.gepf_best_err_deg),
                 series("GEPF, best of its hypotheses", &noisy.gepf_min_err_deg),
+                series(
+                    "GEPF with the depth-map likelihood, best-weighted",
+                    &depthlik.gepf_best_err_deg,
+                ),
             ],
         },
         Figure {
@@ -463,7 +510,8 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         format!("§5 protocol: the 24-DOF full body (human_full_body.urdf) 2 m in front of a depth camera at 1.3 m, right arm moving through {ARM_FRAMES} frames (shoulder flexion, abduction, twist, elbow flexion); only the four arm angles are estimated (\"the motion involves four DOF\"), the rest of the body is at its true pose. Both trackers start from the true first pose. Depth data: docs/grest2007-depth-sequences.md."),
         "The paper plots, for the GEPF, the minimum error over all hypotheses (\"the particle with the largest likelihood does not always give the correct pose\"); we report both that and the best-weighted hypothesis, which a user gets.".to_string(),
         "The paper gives its errors only as plots (Figs. 5, 6), so no error metric has a paper value.".to_string(),
-        "Variant beyond the paper (last row, arm_weighted_*): the same run with the residuals of the descent and of the likelihood weighted by the sensor's anisotropic noise, r^T R diag(1, 1, σ_lat²/σ_depth²) R^T r (GaussNewton::set_metric); the protocol's rows use eq. 3's Euclidean cost.".to_string(),
+        "Variant beyond the paper (arm_weighted_*): the same run with the residuals of the descent and of the likelihood weighted by the sensor's anisotropic noise, r^T R diag(1, 1, σ_lat²/σ_depth²) R^T r (GaussNewton::set_metric); the protocol's rows use eq. 3's Euclidean cost.".to_string(),
+        "Variant beyond the paper (last row, arm_depthlik_*): the GEPF's particles weighted by a depth-map likelihood (gepf::likelihood: each hypothesis rendered into a 4 × 4-pixel-cell image of the sensor's camera and compared cell by cell with the binned points, silhouette mismatches and depth errors along the rays) instead of the closest-point residual; the descent is unchanged. Its temperature was chosen on a training variant (the motion played backwards, other noise seeds), not on this run. Gradient tracking is the same as in the first row.".to_string(),
     ];
     let span = |run: &BodyRun| {
         occlusion_span(run).map_or_else(|| "none".to_string(), |(a, b)| format!("frames {a}–{b}"))

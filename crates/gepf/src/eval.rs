@@ -24,6 +24,7 @@ use crate::body::{ArticulatedBody, BASE_PARAMS};
 use crate::error::{Error, Result};
 use crate::filter::{Gepf, GepfParams};
 use crate::icp::{GradientTracker, IcpParams};
+use crate::likelihood::{DepthLikelihood, DepthLikelihoodParams};
 use crate::sim::{DepthFrame, DepthParams, DepthSensor};
 use nalgebra::Point3;
 use oac_core::rng::{item_rng, item_seed};
@@ -61,6 +62,13 @@ pub struct ArmConfig {
     /// [`crate::GaussNewton::set_metric`]) in both trackers; `false` is eq. 3's
     /// Euclidean cost.
     pub noise_weighted: bool,
+    /// Weigh the GEPF's particles by the depth-map likelihood ([`crate::likelihood`],
+    /// beyond the paper; its σ is set to the run's σ_depth, at least σ_lateral) instead
+    /// of the residual.
+    pub depth_likelihood: Option<DepthLikelihoodParams>,
+    /// Play the motion backwards: a training variant on which settings are chosen
+    /// (with another seed), not the protocol's sequence.
+    pub reversed: bool,
 }
 
 impl ArmConfig {
@@ -80,6 +88,8 @@ impl ArmConfig {
             },
             icp: IcpParams::default(),
             noise_weighted: false,
+            depth_likelihood: None,
+            reversed: false,
         }
     }
 }
@@ -188,7 +198,10 @@ pub fn run_arm(
     if config.frames == 0 {
         return Err(Error::Empty { what: "arm frames" });
     }
-    let truth = arm_truth(body, config.frames)?;
+    let mut truth = arm_truth(body, config.frames)?;
+    if config.reversed {
+        truth.reverse();
+    }
     let arm = arm_dofs(body)?;
     let m = body.model();
     // The four arm angles are estimated; every other update parameter is fixed.
@@ -227,6 +240,13 @@ pub fn run_arm(
             * r.transpose();
         gn.set_metric(Some(metric))?;
         pf.set_metric(Some(metric))?;
+    }
+    if let Some(p) = config.depth_likelihood {
+        let params = DepthLikelihoodParams {
+            depth_sigma_m: depth_sigma_m.max(config.depth.lateral_sigma_m),
+            ..p
+        };
+        pf.set_likelihood(Some(DepthLikelihood::new(m, sensor.camera(), params)?))?;
     }
     let mut gn_q = truth[0].clone();
     let mut state = m.new_state();
@@ -278,23 +298,35 @@ pub fn run_arm(
     Ok(run)
 }
 
-/// Time (s) of one particle's gradient tracking with every DOF of `body` free, on one
-/// frame of the arm scene with [`DepthParams::default`] (≈ 10 000 points): the fastest
-/// of `repeats` runs (the paper's "2 seconds per particle and approximately 10000 data
-/// points", 24 DOF).
+/// Time (s) of one particle's gradient tracking (3 ICP rounds) on one frame of the arm
+/// scene with ≈ `target_points` points (the rest of [`DepthParams::default`]), with the
+/// update parameters `fixed` held: the fastest of `repeats` runs. The paper: "2
+/// seconds per particle and approximately 10000 data points" with 24 DOF, "200 ms per
+/// particle" for 1 000 points and 14 DOF.
 ///
 /// # Errors
 /// Component errors.
-pub fn time_per_particle(body: &ArticulatedBody, repeats: usize, seed: u64) -> Result<f64> {
+pub fn time_per_particle(
+    body: &ArticulatedBody,
+    target_points: usize,
+    fixed: &[usize],
+    repeats: usize,
+    seed: u64,
+) -> Result<f64> {
     let truth = arm_truth(body, 1)?;
     let m = body.model();
     let camera = DepthSensor::look_at(Point3::new(0.0, 0.0, 1.3), Point3::new(2.0, 0.0, 0.9))?;
-    let mut sensor = DepthSensor::new(m.clone(), DepthParams::default(), camera)?;
+    let params = DepthParams {
+        target_points,
+        ..DepthParams::default()
+    };
+    let mut sensor = DepthSensor::new(m.clone(), params, camera)?;
     let mut state = m.new_state();
     m.forward(&truth[0], &mut state)?;
     let mut frame = DepthFrame::default();
     sensor.capture(&state, &mut item_rng(seed, 7), &mut frame)?;
     let mut tracker = GradientTracker::new(body, IcpParams::default())?;
+    tracker.set_fixed(fixed)?;
     let mut best = f64::INFINITY;
     for _ in 0..repeats.max(1) {
         let mut q = truth[0].clone();
@@ -303,6 +335,21 @@ pub fn time_per_particle(body: &ArticulatedBody, repeats: usize, seed: u64) -> R
         best = best.min(t.elapsed().as_secs_f64());
     }
     Ok(best)
+}
+
+/// The update parameters of the leg joints (hips, knees, ankles) of `body`: held, the
+/// full body has the paper's 14 DOF (6 global, 3 per shoulder, 1 per elbow).
+///
+/// # Errors
+/// [`Error::Robot`] for a missing leg joint.
+pub fn leg_params(body: &ArticulatedBody) -> Result<Vec<usize>> {
+    let legs = limb_dofs(body)?;
+    Ok(legs[2..]
+        .iter()
+        .flatten()
+        .filter_map(|k| body.joint_dofs().iter().position(|d| d == k))
+        .map(|i| BASE_PARAMS + i)
+        .collect())
 }
 
 // ---------------------------------------------------------------------------------
@@ -430,7 +477,8 @@ fn ramp(f: f64, a: f64, b: f64) -> f64 {
 /// the left arm and leg are hidden behind the body; while they are hidden the left arm
 /// reaches forward and up (95–160) and the left leg steps (115–145); from frame 145 the
 /// person turns back 60° (to 145–175) and the left limbs reappear; the right arm keeps
-/// moving throughout. Peak speeds: joints ≈ 1.6 rad/s, the turn ≈ 1.2 rad/s.
+/// moving throughout. Peak speeds: the knees 3.5 rad/s (a marching step in 1 s), the
+/// arms ≤ 2 rad/s, the turn 1.5 rad/s.
 ///
 /// # Errors
 /// [`Error::Robot`] if the body lacks a joint of [`LIMBS`].
@@ -485,7 +533,7 @@ pub fn body_truth(body: &ArticulatedBody, frames: usize) -> Result<Vec<Vec<f64>>
             // raised sideways (away from the camera), twisted and bent.
             let hidden = bump(f, 100.0, 175.0);
             q[lsf] = 0.1 + 0.4 * bump(f, 0.0, 60.0);
-            q[lsa] = 0.2 + 0.2 * (TAU * t / 4.0).sin().abs() + 0.8 * hidden;
+            q[lsa] = 0.2 + 0.2 * (PI * t / 2.0).sin().powi(2) + 0.8 * hidden;
             q[lsr] = -0.3 * (TAU * t / 3.2).sin() - 0.6 * hidden;
             q[lef] = 0.25 + 0.5 * bump(f, 5.0, 50.0) + 1.0 * hidden;
             // Legs: a marching step each in view; the hidden left leg is spread and

@@ -15,7 +15,9 @@
 //! 4. gradient descent per particle: [`IcpParams::rounds`] rounds of closest points and
 //!    damped Gauss-Newton ([`crate::icp`]);
 //! 5. the likelihood from the residual: `ln w = −r̄² / (2 σ_w²)` with the mean squared
-//!    point residual `r̄²` of the last round and [`GepfParams::likelihood_sigma_m`];
+//!    point residual `r̄²` of the last round and [`GepfParams::likelihood_sigma_m`]
+//!    (or, beyond the paper, the depth-map likelihood of [`crate::likelihood`], set
+//!    with [`Gepf::set_likelihood`]);
 //! 6. merging ([`merge`]): in order of likelihood, each particle not yet merged takes
 //!    every remaining particle whose **joint angles** all differ from its own by less
 //!    than `d` (4°; the global pose is not compared); the most likely particle of each
@@ -33,6 +35,7 @@
 use crate::body::ArticulatedBody;
 use crate::error::{Error, Result};
 use crate::icp::{check_points, GradientTracker, IcpParams};
+use crate::likelihood::{CellObservation, DepthLikelihood};
 use nalgebra::{DMatrix, DVector, Point3};
 use oac_core::rng::item_rng;
 use rand::RngExt;
@@ -228,6 +231,8 @@ pub struct Gepf {
     frame: u64,
     hypotheses: Vec<Hypothesis>,
     tracker: GradientTracker,
+    likelihood: Option<DepthLikelihood>,
+    observation: CellObservation,
 }
 
 impl Gepf {
@@ -271,7 +276,31 @@ impl Gepf {
             frame: 0,
             hypotheses,
             tracker,
+            likelihood: None,
+            observation: CellObservation::default(),
         })
+    }
+
+    /// Weighs the particles by a depth-map likelihood instead of the residual (step
+    /// 5; `None`: the paper's residual likelihood, the default).
+    ///
+    /// # Errors
+    /// [`Error::Model`] if the likelihood was built for a model with another number of
+    /// DOF.
+    pub fn set_likelihood(&mut self, likelihood: Option<DepthLikelihood>) -> Result<()> {
+        if let Some(l) = &likelihood {
+            if l.model().dof() != self.body.dof() {
+                return Err(Error::Model {
+                    reason: format!(
+                        "depth likelihood for a model with {} DOF, the body has {}",
+                        l.model().dof(),
+                        self.body.dof()
+                    ),
+                });
+            }
+        }
+        self.likelihood = likelihood;
+        Ok(())
     }
 
     /// The body.
@@ -341,13 +370,24 @@ impl Gepf {
         let hyps = &self.hypotheses;
         let tracker = &self.tracker;
         let kv = self.params.velocity_factor;
+        let likelihood = self.likelihood.as_ref();
+        if let Some(l) = likelihood {
+            l.observe(points, &mut self.observation);
+        }
+        let observation = &self.observation;
         // 3.–5. Propagate, descend and weigh, in parallel.
         let results: Vec<Result<Descended>> = parents
             .par_iter()
             .enumerate()
             .map_init(
-                || (tracker.clone(), body.new_workspace()),
-                |(tracker, ws), (i, &p)| {
+                || {
+                    (
+                        tracker.clone(),
+                        body.new_workspace(),
+                        likelihood.map(DepthLikelihood::scratch),
+                    )
+                },
+                |(tracker, ws, scratch), (i, &p)| {
                     let parent = &hyps[p];
                     let mut rng = item_rng(seed, frame * n as u64 + i as u64);
                     let dof = body.dof();
@@ -373,10 +413,16 @@ impl Gepf {
                     body.apply(&mut q, noise.as_slice(), ws)?;
                     let before = q.clone();
                     let report = tracker.track_checked(body, points, &mut q)?;
+                    let s2 = 2.0 * self.params.likelihood_sigma_m.powi(2);
+                    let log_w = match (likelihood, scratch.as_mut()) {
+                        (Some(l), Some(s)) => l.log_weight(&q, observation, s)?,
+                        _ => -report.mean_sq_residual / s2,
+                    };
                     Ok(Descended {
                         before,
                         after: q,
                         mean_sq_residual: report.mean_sq_residual,
+                        log_w,
                         parent: p,
                     })
                 },
@@ -385,16 +431,16 @@ impl Gepf {
         let mut before = Vec::with_capacity(n);
         let mut after = Vec::with_capacity(n);
         let mut msr = Vec::with_capacity(n);
+        let mut log_w = Vec::with_capacity(n);
         let mut parent_of = Vec::with_capacity(n);
         for r in results {
             let d = r?;
             before.push(d.before);
             after.push(d.after);
             msr.push(d.mean_sq_residual);
+            log_w.push(d.log_w);
             parent_of.push(d.parent);
         }
-        let s2 = 2.0 * self.params.likelihood_sigma_m.powi(2);
-        let log_w: Vec<f64> = msr.iter().map(|m| -m / s2).collect();
         // 6. Merge on the joint angles.
         let groups = merge(
             &after,
@@ -470,6 +516,8 @@ struct Descended {
     /// After the descent.
     after: Vec<f64>,
     mean_sq_residual: f64,
+    /// Its log weight (step 5).
+    log_w: f64,
     /// Index of the hypothesis it was drawn from.
     parent: usize,
 }

@@ -7,6 +7,7 @@ pub mod eval;
 pub mod filter;
 pub mod gauss_newton;
 pub mod icp;
+pub mod likelihood;
 pub mod sim;
 
 pub use baseline::{Condensation, CondensationParams};
@@ -15,4 +16,5 @@ pub use error::{Error, Result};
 pub use filter::{Gepf, GepfEstimate, GepfParams, Hypothesis};
 pub use gauss_newton::{Correspondence, GaussNewton, GnParams, GnReport, Moments};
 pub use icp::{GradientTracker, IcpParams, TrackReport};
+pub use likelihood::{CellObservation, DepthLikelihood, DepthLikelihoodParams, LikelihoodScratch};
 pub use sim::{DepthFrame, DepthParams, DepthSensor};
