@@ -495,7 +495,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             name: name.into(),
             title: title.into(),
             x_label: "frame (25 Hz)".into(),
-            y_label: "mean |error| of the 18 joint angles (deg)".into(),
+            y_label: "mean |error| of the 18 joint angles, or of the worst limb's (deg)".into(),
             series: vec![
                 series("gradient tracking", &joints(&run.gn)),
                 series("GEPF, best-weighted", &joints(&run.gepf)),
