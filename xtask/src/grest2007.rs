@@ -13,7 +13,7 @@ use gepf::eval::{
     ArmConfig, ArmRun, BodyConfig, BodyError, BodyRun, ARM_FRAMES, ARM_JOINTS, BODY_FRAMES, LIMBS,
     LOST_BASE_M, LOST_THRESHOLD_DEG, OCCLUDED_FRACTION, SEED, WALK_FRAMES,
 };
-use gepf::{ArticulatedBody, DepthLikelihoodParams};
+use gepf::{ArticulatedBody, DepthLikelihoodParams, ProjectiveParams};
 use oac_core::rng::item_seed;
 use std::collections::BTreeMap;
 
@@ -131,6 +131,15 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         ..config.clone()
     };
     let depthlik = run_arm(&body, &depthlik_config, 0.15, item_seed(SEED, 1))?;
+    // A third: along the camera's rays in both trackers (projective association and
+    // the noise metric) and the depth-map likelihood.
+    let ray_config = ArmConfig {
+        depth_likelihood: Some(DepthLikelihoodParams::default()),
+        projective: Some(ProjectiveParams::default()),
+        noise_weighted: true,
+        ..config.clone()
+    };
+    let ray = run_arm(&body, &ray_config, 0.15, item_seed(SEED, 1))?;
     let per_particle_s = time_per_particle(&body, 10_000, &[], 5, item_seed(SEED, 3))?;
     let per_particle_14_s =
         time_per_particle(&body, 1_000, &leg_params(&body)?, 5, item_seed(SEED, 3))?;
@@ -206,6 +215,26 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
     metrics.insert(
         "arm_depthlik_gepf_frames_lost".into(),
         frames_metric(frames_lost(&depthlik.gepf_best_err_deg)),
+    );
+    metrics.insert(
+        "arm_ray_gn_err_mean_deg".into(),
+        error_metric(m(&ray.gn_err_deg)),
+    );
+    metrics.insert(
+        "arm_ray_gepf_err_mean_deg".into(),
+        error_metric(m(&ray.gepf_best_err_deg)),
+    );
+    metrics.insert(
+        "arm_ray_gepf_min_err_mean_deg".into(),
+        error_metric(m(&ray.gepf_min_err_deg)),
+    );
+    metrics.insert(
+        "arm_ray_gn_frames_lost".into(),
+        frames_metric(frames_lost(&ray.gn_err_deg)),
+    );
+    metrics.insert(
+        "arm_ray_gepf_frames_lost".into(),
+        frames_metric(frames_lost(&ray.gepf_best_err_deg)),
     );
     metrics.insert(
         "ms_per_particle_24dof_10k".into(),
@@ -320,6 +349,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
                 row(
                     "σ_depth = 15 cm, GEPF weighted by the depth-map likelihood (variant)",
                     &depthlik,
+                ),
+                row(
+                    "σ_depth = 15 cm, along the rays: projective association and noise-weighted residuals in both trackers, the depth-map likelihood in the GEPF (variant)",
+                    &ray,
                 ),
             ],
         },
@@ -460,6 +493,14 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
                     "GEPF with the depth-map likelihood, best-weighted",
                     &depthlik.gepf_best_err_deg,
                 ),
+                series(
+                    "gradient tracking along the rays (variant)",
+                    &ray.gn_err_deg,
+                ),
+                series(
+                    "GEPF along the rays, best-weighted (variant)",
+                    &ray.gepf_best_err_deg,
+                ),
             ],
         },
         Figure {
@@ -512,6 +553,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "The paper gives its errors only as plots (Figs. 5, 6), so no error metric has a paper value.".to_string(),
         "Variant beyond the paper (arm_weighted_*): the same run with the residuals of the descent and of the likelihood weighted by the sensor's anisotropic noise, r^T R diag(1, 1, σ_lat²/σ_depth²) R^T r (GaussNewton::set_metric); the protocol's rows use eq. 3's Euclidean cost.".to_string(),
         "Variant beyond the paper (last row, arm_depthlik_*): the GEPF's particles weighted by a depth-map likelihood (gepf::likelihood: each hypothesis rendered into a 4 × 4-pixel-cell image of the sensor's camera and compared cell by cell with the binned points, silhouette mismatches and depth errors along the rays) instead of the closest-point residual; the descent is unchanged. Its temperature was chosen on a training variant (the motion played backwards, other noise seeds), not on this run. Gradient tracking is the same as in the first row.".to_string(),
+        "Variant beyond the paper (arm_ray_*): both trackers match each point with the model surface seen along its own camera ray (gepf::projective: the hypothesis rendered at half resolution, ray hits or the nearest silhouette pixel within 24 pixels, hidden surfaces beyond a 45 cm depth gate by closest points) and weigh the residuals by the noise as in arm_weighted_*; the GEPF weighs its particles by the depth-map likelihood. Chosen on the training variant (GEPF best-weighted 13.1° and 9.2° on two seeds against gradient tracking's 19.1° and 19.8° there), not on this run.".to_string(),
     ];
     let span = |run: &BodyRun| {
         occlusion_span(run).map_or_else(|| "none".to_string(), |(a, b)| format!("frames {a}–{b}"))

@@ -25,6 +25,7 @@ use crate::error::{Error, Result};
 use crate::filter::{Gepf, GepfParams};
 use crate::icp::{GradientTracker, IcpParams};
 use crate::likelihood::{DepthLikelihood, DepthLikelihoodParams};
+use crate::projective::{ProjectiveAssociation, ProjectiveParams};
 use crate::sim::{DepthFrame, DepthParams, DepthSensor};
 use nalgebra::Point3;
 use oac_core::rng::{item_rng, item_seed};
@@ -66,6 +67,9 @@ pub struct ArmConfig {
     /// beyond the paper; its σ is set to the run's σ_depth, at least σ_lateral) instead
     /// of the residual.
     pub depth_likelihood: Option<DepthLikelihoodParams>,
+    /// Match points by projective association ([`crate::projective`], beyond the
+    /// paper) in both trackers instead of closest points.
+    pub projective: Option<ProjectiveParams>,
     /// Play the motion backwards: a training variant on which settings are chosen
     /// (with another seed), not the protocol's sequence.
     pub reversed: bool,
@@ -89,6 +93,7 @@ impl ArmConfig {
             icp: IcpParams::default(),
             noise_weighted: false,
             depth_likelihood: None,
+            projective: None,
             reversed: false,
         }
     }
@@ -240,6 +245,10 @@ pub fn run_arm(
             * r.transpose();
         gn.set_metric(Some(metric))?;
         pf.set_metric(Some(metric))?;
+    }
+    if let Some(p) = config.projective {
+        gn.set_projective(Some(ProjectiveAssociation::new(m, sensor.camera(), p)?))?;
+        pf.set_projective(Some(ProjectiveAssociation::new(m, sensor.camera(), p)?))?;
     }
     if let Some(p) = config.depth_likelihood {
         let params = DepthLikelihoodParams {

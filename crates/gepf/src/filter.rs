@@ -281,6 +281,18 @@ impl Gepf {
         })
     }
 
+    /// Matches the points of every particle's descent by projective association
+    /// ([`GradientTracker::set_projective`]).
+    ///
+    /// # Errors
+    /// As [`GradientTracker::set_projective`].
+    pub fn set_projective(
+        &mut self,
+        association: Option<crate::projective::ProjectiveAssociation>,
+    ) -> Result<()> {
+        self.tracker.set_projective(association)
+    }
+
     /// Weighs the particles by a depth-map likelihood instead of the residual (step
     /// 5; `None`: the paper's residual likelihood, the default).
     ///

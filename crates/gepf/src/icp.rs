@@ -15,8 +15,10 @@
 use crate::body::{ArticulatedBody, BodyWorkspace};
 use crate::error::{Error, Result};
 use crate::gauss_newton::{Correspondence, GaussNewton, GnParams, GnReport, Moments};
+use crate::projective::{ProjectiveAssociation, ProjectiveScratch};
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Settings of [`GradientTracker`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -131,6 +133,7 @@ pub struct GradientTracker {
     gn: GaussNewton,
     ws: BodyWorkspace,
     pairs: Vec<Correspondence>,
+    projective: Option<(Arc<ProjectiveAssociation>, ProjectiveScratch)>,
 }
 
 impl GradientTracker {
@@ -145,7 +148,34 @@ impl GradientTracker {
             gn: GaussNewton::new(body, params.gn)?,
             ws: body.new_workspace(),
             pairs: Vec::new(),
+            projective: None,
         })
+    }
+
+    /// Matches the observed points by projective association along the camera's rays
+    /// ([`crate::projective`], beyond the paper) instead of the closest points on the
+    /// shapes (`None`: closest points, the default).
+    ///
+    /// # Errors
+    /// [`Error::Model`] if the association was built for a model with another number
+    /// of DOF.
+    pub fn set_projective(&mut self, association: Option<ProjectiveAssociation>) -> Result<()> {
+        if let Some(a) = &association {
+            if a.model().dof() != self.gn.fixed().len() {
+                return Err(Error::Model {
+                    reason: format!(
+                        "projective association for a model with {} DOF, the tracker has {}",
+                        a.model().dof(),
+                        self.gn.fixed().len()
+                    ),
+                });
+            }
+        }
+        self.projective = association.map(|a| {
+            let scratch = a.scratch();
+            (Arc::new(a), scratch)
+        });
+        Ok(())
     }
 
     /// The settings.
@@ -208,13 +238,18 @@ impl GradientTracker {
         let mut last_cost = 0.0;
         for _ in 0..self.params.rounds {
             body.pose(q, &mut self.ws)?;
-            correspondences(
-                body,
-                &self.ws,
-                points,
-                self.params.max_distance_m,
-                &mut self.pairs,
-            );
+            match &mut self.projective {
+                Some((a, scratch)) => {
+                    a.correspondences(body, &self.ws, points, scratch, &mut self.pairs)?;
+                }
+                None => correspondences(
+                    body,
+                    &self.ws,
+                    points,
+                    self.params.max_distance_m,
+                    &mut self.pairs,
+                ),
+            }
             let moments = Moments::new(&self.pairs, body.model().links().len())?;
             let report = self.gn.solve(body, &moments, q, &mut self.ws)?;
             last_cost = report.final_cost;

@@ -128,26 +128,7 @@ impl DepthLikelihood {
     /// model or camera errors.
     pub fn new(model: &Model, camera: &Camera, params: DepthLikelihoodParams) -> Result<Self> {
         params.check()?;
-        if !camera.intrinsics().is_distortion_free() {
-            return Err(Error::InvalidParameter {
-                name: "camera distortion k1",
-                value: camera.intrinsics().distortion().0,
-                reason: "the coarse image needs a pinhole camera",
-            });
-        }
-        let s = f64::from(params.downsample);
-        let (fx, fy) = camera.intrinsics().focal();
-        let (cx, cy) = camera.intrinsics().principal_point();
-        let width = camera.width().div_ceil(params.downsample);
-        let height = camera.height().div_ceil(params.downsample);
-        // Coarse pixel (i, j) is the centre of full pixels s·i + (s − 1)/2.
-        let k = Intrinsics::new(
-            fx / s,
-            fy / s,
-            (cx - 0.5 * (s - 1.0)) / s,
-            (cy - 0.5 * (s - 1.0)) / s,
-        )?;
-        let coarse = Camera::new(k, width, height, *camera.world_from_camera())?;
+        let coarse = coarse_camera(camera, params.downsample)?;
         Ok(Self {
             params,
             camera: coarse,
@@ -272,4 +253,42 @@ impl DepthLikelihood {
     ) -> Result<f64> {
         Ok(-self.cost(q, obs, scratch)? / self.params.temperature)
     }
+}
+
+/// `camera` with `downsample` × `downsample` pixels per pixel: coarse pixel `(i, j)`
+/// looks through the centre of full pixels `s·i + (s − 1)/2` (same pose).
+///
+/// # Errors
+/// [`Error::InvalidParameter`] for a zero factor or a camera with lens distortion;
+/// camera errors.
+pub(crate) fn coarse_camera(camera: &Camera, downsample: u32) -> Result<Camera> {
+    if downsample == 0 {
+        return Err(Error::InvalidParameter {
+            name: "downsample",
+            value: 0.0,
+            reason: "must be at least 1",
+        });
+    }
+    if !camera.intrinsics().is_distortion_free() {
+        return Err(Error::InvalidParameter {
+            name: "camera distortion k1",
+            value: camera.intrinsics().distortion().0,
+            reason: "the coarse image needs a pinhole camera",
+        });
+    }
+    let s = f64::from(downsample);
+    let (fx, fy) = camera.intrinsics().focal();
+    let (cx, cy) = camera.intrinsics().principal_point();
+    let k = Intrinsics::new(
+        fx / s,
+        fy / s,
+        (cx - 0.5 * (s - 1.0)) / s,
+        (cy - 0.5 * (s - 1.0)) / s,
+    )?;
+    Ok(Camera::new(
+        k,
+        camera.width().div_ceil(downsample),
+        camera.height().div_ceil(downsample),
+        *camera.world_from_camera(),
+    )?)
 }
