@@ -547,7 +547,18 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         });
     }
     let mut notes = vec![
-        "Status: issue #9 in progress (the GEPF's best-weighted hypothesis on the noisy arm is the open point).".to_string(),
+        format!(
+            "Summary: with the paper's closest points and residual likelihood the GEPF does not beat gradient tracking on the noisy arm ({:.1}° against {:.1}°); along the camera's rays (variant arm_ray_*) it tracks the arm where gradient tracking fails ({:.1}° with {} of {} frames lost, against {:.1}° with {}). On the §6 turn the GEPF halves gradient tracking's error ({:.1}° against {:.1}°), but gradient tracking does not lose the person for good on this synthetic data, unlike the paper's recording.",
+            m(&noisy.gepf_best_err_deg),
+            m(&noisy.gn_err_deg),
+            m(&ray.gepf_best_err_deg),
+            frames_lost(&ray.gepf_best_err_deg),
+            config.frames,
+            m(&ray.gn_err_deg),
+            frames_lost(&ray.gn_err_deg),
+            BodyRun::mean_joints_deg(&turn.gepf),
+            BodyRun::mean_joints_deg(&turn.gn),
+        ),
         format!("§5 protocol: the 24-DOF full body (human_full_body.urdf) 2 m in front of a depth camera at 1.3 m, right arm moving through {ARM_FRAMES} frames (shoulder flexion, abduction, twist, elbow flexion); only the four arm angles are estimated (\"the motion involves four DOF\"), the rest of the body is at its true pose. Both trackers start from the true first pose. Depth data: docs/grest2007-depth-sequences.md."),
         "The paper plots, for the GEPF, the minimum error over all hypotheses (\"the particle with the largest likelihood does not always give the correct pose\"); we report both that and the best-weighted hypothesis, which a user gets.".to_string(),
         "The paper gives its errors only as plots (Figs. 5, 6), so no error metric has a paper value.".to_string(),
