@@ -522,6 +522,10 @@ pub struct Recording {
     /// Marker positions (m), 21 channels `x, y, z` per marker, times from 0 s at
     /// `rate_hz`, with marker noise.
     pub markers: Trajectory,
+    /// The noise-free configuration of [`Generator::model`] at every sample (channels
+    /// in the model's DOF order, same times as `markers`): what a renderer needs to
+    /// show the movement.
+    pub joints: Trajectory,
     /// Sampling rate, Hz.
     pub rate_hz: f64,
     /// Start and end of the hold phase, s.
@@ -1190,6 +1194,7 @@ impl Generator {
         let span = (n - 1) as f64;
         let dim = 3 * self.marker_points.len();
         let mut values = Vec::with_capacity(n * dim);
+        let mut joint_values = Vec::with_capacity(n * self.model.dof());
         let mut times = Vec::with_capacity(n);
         let mut state = self.model.new_state();
         for k in 0..n {
@@ -1198,6 +1203,7 @@ impl Generator {
             let mut q = self.full_configuration(&m);
             self.model.clamp(&mut q);
             self.model.forward(&q, &mut state)?;
+            joint_values.extend_from_slice(&q);
             let a = plan.shape_activation(plan.warp(t), p.hand_preshape_end);
             for (slot, &pt) in self.marker_points.iter().enumerate() {
                 let x = match self.shape_slots.iter().position(|s| *s == Some(slot)) {
@@ -1241,6 +1247,7 @@ impl Generator {
             stop_position: stop_arr,
             fingertip_stop: (action == Action::Pointing).then_some(stop_arr),
             marker_names: self.marker_names.clone(),
+            joints: Trajectory::new(times.clone(), self.model.dof(), joint_values)?,
             markers: Trajectory::new(times, dim, values)?,
             rate_hz: p.rate_hz,
             hold_s,

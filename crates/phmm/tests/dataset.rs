@@ -407,3 +407,31 @@ fn bad_input_gives_errors() {
         assert!(Generator::new(p.clone()).is_err(), "{p:?}");
     }
 }
+
+/// `Recording::joints` drives the model through the recorded movement: forward
+/// kinematics of every sample reproduces the elbow and wrist markers up to the marker
+/// noise (σ = 3 mm per coordinate: mean distance ≈ 4.8 mm), at the same times.
+#[test]
+fn the_joint_trajectory_reproduces_the_markers() {
+    let g = Generator::new(GeneratorParams::default()).unwrap();
+    let r = g.record(Action::Pointing, [0.7, 0.4], 11).unwrap();
+    let m = g.model();
+    assert_eq!(r.joints.dim(), m.dof());
+    assert_eq!(r.joints.times(), r.markers.times());
+    let mut state = m.new_state();
+    for name in ["r_elbow", "r_wrist"] {
+        let track = r.marker_track(name).unwrap();
+        let point = m.point_index(name).unwrap();
+        let mut sum = 0.0;
+        for (q, marker) in r.joints.samples().zip(&track) {
+            m.check_limits(q).unwrap();
+            m.forward(q, &mut state).unwrap();
+            sum += (m.point_position(&state, point).unwrap() - marker).norm();
+        }
+        let mean = sum / track.len() as f64;
+        assert!(
+            mean > 0.002 && mean < 0.008,
+            "{name}: mean distance {mean} m"
+        );
+    }
+}
