@@ -16,7 +16,9 @@ pub use model::{
     LinkDesc, LinkShape, Mimic, Model,
 };
 pub use render::{ObjectShape, PixelRect, Renderer, Scene, SceneObject, ViewBuffers};
-pub use retarget::{BaseMode, LandmarkPoint, RetargetParams, Retargeted, Retargeter};
+pub use retarget::{
+    place_configuration, BaseMode, LandmarkPoint, RetargetParams, Retargeted, Retargeter,
+};
 pub use shapes::{
     BodyShape, BodyShapes, LocalSample, Primitive, ShapePoses, SurfacePoint, SurfaceSample,
 };

@@ -242,35 +242,53 @@ impl Retargeted {
     /// [`Error::UnknownJoint`] if `model` has no floating joint `base`;
     /// [`Error::JointVectorLength`] if `model` is not the model retargeted onto.
     pub fn placed(&self, model: &Model, place: &Isometry3<f64>) -> Result<Vec<Vec<f64>>> {
-        use nalgebra::{Translation3, UnitQuaternion};
         if self.joints.dim() != model.dof() {
             return Err(Error::JointVectorLength {
                 expected: model.dof(),
                 got: self.joints.dim(),
             });
         }
-        let mut base = [0; 6];
-        for (b, n) in base.iter_mut().zip(BASE_DOFS) {
-            *b = model.dof_index(n)?;
-        }
-        let [tx, ty, tz, rz, ry, rx] = base;
-        Ok(self
-            .joints
+        self.joints
             .samples()
             .map(|q| {
                 let mut q = q.to_vec();
-                let pose = Isometry3::from_parts(
-                    Translation3::new(q[tx], q[ty], q[tz]),
-                    UnitQuaternion::from_euler_angles(q[rx], q[ry], q[rz]),
-                );
-                for (k, v) in base.iter().zip(base_values(&(place * pose), None)) {
-                    q[*k] = v;
-                }
+                place_configuration(model, &mut q, place)?;
                 model.clamp(&mut q);
-                q
+                Ok(q)
             })
-            .collect())
+            .collect()
     }
+}
+
+/// Moves the floating base of configuration `q` of `model` by `place`: the base pose
+/// `B` (the floating joint `base`'s `tx, ty, tz` and ZYX Euler angles `rz, ry, rx`)
+/// becomes `place · B`; the other joints are unchanged (no clamping, no unwrapping of
+/// the angles).
+///
+/// # Errors
+/// [`Error::UnknownJoint`] if `model` has no floating joint `base`;
+/// [`Error::JointVectorLength`] for a `q` of the wrong length.
+pub fn place_configuration(model: &Model, q: &mut [f64], place: &Isometry3<f64>) -> Result<()> {
+    use nalgebra::{Translation3, UnitQuaternion};
+    if q.len() != model.dof() {
+        return Err(Error::JointVectorLength {
+            expected: model.dof(),
+            got: q.len(),
+        });
+    }
+    let mut base = [0; 6];
+    for (b, n) in base.iter_mut().zip(BASE_DOFS) {
+        *b = model.dof_index(n)?;
+    }
+    let [tx, ty, tz, rz, ry, rx] = base;
+    let pose = Isometry3::from_parts(
+        Translation3::new(q[tx], q[ty], q[tz]),
+        UnitQuaternion::from_euler_angles(q[rx], q[ry], q[rz]),
+    );
+    for (k, v) in base.iter().zip(base_values(&(place * pose), None)) {
+        q[*k] = v;
+    }
+    Ok(())
 }
 
 /// Retargets clips onto one model (see the module docs).

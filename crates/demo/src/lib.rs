@@ -1,0 +1,7 @@
+#![doc = include_str!("../README.md")]
+
+pub mod error;
+pub mod scene;
+
+pub use error::{Error, Result};
+pub use scene::{EventTruth, PointingEvent, Scene, SceneParams};
