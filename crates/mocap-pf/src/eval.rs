@@ -25,17 +25,16 @@
 //! Errors are summarised over the frames after initialisation (or over all frames if
 //! the filter never initialised).
 
-use crate::blobs::{StereoBlobParams, StereoBlobTracker};
-use crate::cues::{CueParams, MapRef};
+use crate::blobs::StereoBlobParams;
+use crate::cues::CueParams;
 use crate::error::{Error, Result};
-use crate::filter::{
-    CueSet, FilterParams, NoiseParams, Observation, ParticleFilter, Prior, ViewObservation,
-};
+use crate::filter::{CueSet, FilterParams, NoiseParams, Prior};
 use crate::image::{FloatImage, GrayImage, Pipeline, PipelineParams, RgbImage, StageTimings};
 use crate::model::{CameraView, UpperBody};
 use crate::motion::{
     recorded_motion_at_speed, scripted_motion, Placement, RecordedMotion, ScriptedMotion,
 };
+use crate::online::FrameStep;
 use crate::sim::{RoomParams, SimParams, Simulator};
 use nalgebra::Point3;
 use oac_core::rng::{item_rng, item_seed};
@@ -571,21 +570,24 @@ pub fn track_prepared(
     let mut params = filter_params.clone();
     // The prior: around where the person is expected (the protocol's placement), as a
     // robot would look for a person in front of it; not the true first pose.
-    params.prior.base_centre = Point3::new(seq.placement.pelvis[0], seq.placement.pelvis[1], 0.93);
-    let mut filter = ParticleFilter::new(body.clone(), params, item_seed(seed, 3))?;
-    filter.initialise();
+    let p = seq.placement.pelvis;
+    params.prior.base_centre = Point3::new(p[0], p[1], p[2]);
+    let mut step = FrameStep::new(
+        body.clone(),
+        seq.rig.clone(),
+        params,
+        config.blobs,
+        config.blob_feedback,
+        item_seed(seed, 3),
+    )?;
     let arm: Vec<usize> = ARM_JOINTS
         .iter()
         .map(|j| body.model().dof_index(j))
         .collect::<std::result::Result<_, _>>()?;
-    let (w, h) = seq.size;
     let mut ws = body.new_workspace();
     let mut timings = seq.timings;
     timings.filter_s = 0.0;
     timings.blobs_s = 0.0;
-    let mut blobs = StereoBlobTracker::new(seq.rig.clone(), config.blobs)?;
-    // f_i of the last two estimates, for the expected positions (constant velocity).
-    let mut last_estimates: [Option<[Point3<f64>; 3]>; 2] = [None, None];
     let n = seq.frames.len();
     let (mut entity_errors_m, mut joint_errors_rad, mut observed) = (
         Vec::with_capacity(n),
@@ -594,63 +596,31 @@ pub fn track_prepared(
     );
     let (mut blob_errors_m, mut estimates) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut blob_points = Vec::with_capacity(n);
-    let region = filter_params.cue_set.region;
-    let mut fg: [Vec<f32>; 2] = Default::default();
     for frame in &seq.frames {
-        if region {
-            for (out, mask) in fg.iter_mut().zip(&frame.foreground) {
-                out.clear();
-                out.extend(mask.as_slice().iter().map(|&v| f32::from(v) / 255.0));
-            }
-        }
-        let mut v = Vec::with_capacity(2);
-        for (i, view) in seq.views.iter().enumerate() {
-            v.push(ViewObservation {
-                view,
-                gradient: MapRef::new(frame.gradient[i].as_slice(), w, h)?,
-                foreground: if region {
-                    Some(MapRef::new(&fg[i], w, h)?)
-                } else {
-                    None
-                },
-            });
-        }
-        let t = Instant::now();
-        if config.blob_feedback {
-            let expected = match last_estimates {
-                [Some(now), Some(before)] => [0, 1, 2].map(|i| Some(now[i] + (now[i] - before[i]))),
-                [Some(now), None] => now.map(Some),
-                _ => [None; 3],
-            };
-            blobs.set_expected(expected)?;
-        }
-        let c = blobs.update_with_foreground(
-            frame.skin[0].as_slice(),
-            frame.skin[1].as_slice(),
-            Some(frame.foreground[0].as_slice()),
-            w,
-            h,
+        let out = step.step(
+            &seq.views,
+            [&frame.gradient[0], &frame.gradient[1]],
+            [&frame.foreground[0], &frame.foreground[1]],
+            [&frame.skin[0], &frame.skin[1]],
+            seq.size,
         )?;
-        timings.blobs_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let est = filter.step(&Observation {
-            views: &v,
-            entities: c,
-        })?;
-        timings.filter_s += t.elapsed().as_secs_f64();
+        timings.blobs_s += out.blobs_s;
+        timings.filter_s += out.filter_s;
         let q = &frame.truth;
         body.pose(q, &mut ws)?;
         let truth = body.entities(&ws)?;
-        body.pose(&est.mean, &mut ws)?;
-        let got = body.entities(&ws)?;
-        last_estimates = [Some(got), last_estimates[0]];
+        let got = out.entities;
+        let c = out.blobs;
         entity_errors_m.push([0, 1, 2].map(|i| (got[i] - truth[i]).norm()));
-        let mut je: Vec<f64> = arm.iter().map(|&j| (est.mean[j] - q[j]).abs()).collect();
+        let mut je: Vec<f64> = arm
+            .iter()
+            .map(|&j| (out.estimate.mean[j] - q[j]).abs())
+            .collect();
         joint_errors_rad.push(summary(&mut je).1);
         observed.push(c.map(|p| p.is_some()));
         blob_points.push(c);
         blob_errors_m.push([0, 1, 2].map(|i| c[i].map(|p| (p - truth[i]).norm())));
-        estimates.push(est.mean);
+        estimates.push(out.estimate.mean);
     }
     let ok: Vec<bool> = entity_errors_m
         .iter()

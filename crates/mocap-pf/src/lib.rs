@@ -9,6 +9,7 @@ pub mod filter;
 pub mod image;
 pub mod model;
 pub mod motion;
+pub mod online;
 pub mod overlay;
 pub mod sim;
 
@@ -23,3 +24,4 @@ pub use filter::{
 };
 pub use image::{FloatImage, GrayImage, HsvImage, HsvInterval, Pipeline, PipelineParams, RgbImage};
 pub use model::{CameraView, UpperBody};
+pub use online::{FrameOutput, FrameStep, OnlineTracker};
