@@ -5,15 +5,11 @@
 //! `cargo run --release -p oac-demo --example scene -- [seed]`
 
 use oac_demo::{PointingEvent, Scene, SceneParams};
-use phmm::dataset::{Generator, GeneratorParams};
+use phmm::dataset::Generator;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(1), |s| s.parse())?;
-    let generator = Generator::new(GeneratorParams {
-        rate_hz: 25.0,
-        table_height_m: 0.74,
-        ..GeneratorParams::default()
-    })?;
+    let generator = Generator::new(oac_demo::generator_params())?;
     let events: Vec<PointingEvent> = [[0.1, 0.9], [0.9, 0.2], [0.5, 0.5], [0.3, 0.1]]
         .iter()
         .enumerate()

@@ -4,4 +4,4 @@ pub mod error;
 pub mod scene;
 
 pub use error::{Error, Result};
-pub use scene::{EventTruth, PointingEvent, Scene, SceneParams};
+pub use scene::{generator_params, EventTruth, PointingEvent, Scene, SceneParams};

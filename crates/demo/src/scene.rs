@@ -17,9 +17,26 @@
 use crate::error::{Error, Result};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use oac_core::rng::item_rng;
-use phmm::dataset::{Action, Generator};
+use phmm::dataset::{Action, Generator, GeneratorParams};
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
+
+/// The generator settings of the demo: phmm's calibrated defaults, recorded at 25 Hz,
+/// the table top at `mocap-pf`'s 0.74 m, and the person at ease at the table: between
+/// movements both forearms rest on the table edge (rest pose: shoulder flexion 0.35,
+/// abduction 0.15, elbow 1.2 rad; phmm's default lets the arms hang beside the chair,
+/// where the table would hide the hands from the robot), so the hands need not lift
+/// over the edge (elbow lift 0.3 rad instead of 1.6, shoulder −0.1 instead of −0.75).
+pub fn generator_params() -> GeneratorParams {
+    GeneratorParams {
+        rate_hz: 25.0,
+        table_height_m: 0.74,
+        rest_arm_rad: [0.35, 0.15, 0.0, 1.2, 0.0, 0.0],
+        elbow_lift_rad: 0.3,
+        shoulder_lift_rad: -0.1,
+        ..GeneratorParams::default()
+    }
+}
 
 /// One pointing movement of the script.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

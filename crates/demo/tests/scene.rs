@@ -8,12 +8,7 @@ use oac_demo::{Error, PointingEvent, Scene, SceneParams};
 use phmm::dataset::{Generator, GeneratorParams};
 
 fn generator() -> Generator {
-    Generator::new(GeneratorParams {
-        rate_hz: 25.0,
-        table_height_m: 0.74,
-        ..GeneratorParams::default()
-    })
-    .unwrap()
+    Generator::new(oac_demo::generator_params()).unwrap()
 }
 
 fn events() -> Vec<PointingEvent> {

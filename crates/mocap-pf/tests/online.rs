@@ -14,7 +14,10 @@ use oac_core::rng::item_seed;
 #[test]
 fn online_tracking_equals_the_prepared_path() {
     let body = UpperBody::paper().unwrap();
-    let spec = sequences().into_iter().find(|s| s.name == "waving").unwrap();
+    let spec = sequences()
+        .into_iter()
+        .find(|s| s.name == "waving")
+        .unwrap();
     let mut config = EvalConfig::new(true);
     config.frames = 6;
     config.filter.particles = 150;

@@ -84,8 +84,9 @@ const LEFT_ARM_JOINTS: [&str; 6] = [
     "l_wrist_dev",
 ];
 
-/// Base pose of each arm (rad, order of [`ARM_JOINTS`]): arm hanging beside the chair,
-/// slightly abducted (clear of the seat) and with the elbow slightly flexed.
+/// Default base pose of each arm (rad, order of [`ARM_JOINTS`]): arm hanging beside the
+/// chair, slightly abducted (clear of the seat) and with the elbow slightly flexed
+/// ([`GeneratorParams::rest_arm_rad`]).
 const REST_ARM: [f64; 6] = [0.05, 0.12, 0.0, 0.20, 0.0, 0.0];
 
 /// IK start configuration of the right arm for the reach (rad): a generic forward reach,
@@ -295,6 +296,18 @@ pub struct GeneratorParams {
     /// Standard deviation per axis of the index and thumb tips' positions in the held
     /// hand shape (hand frame), m. Default 0.003.
     pub hand_shape_jitter_m: f64,
+    /// Rest pose of each arm (rad: shoulder flexion, abduction, rotation, elbow
+    /// flexion, wrist flexion, deviation; the left arm's mirrored axes make the same
+    /// values a mirrored pose): where every movement starts and ends (plus
+    /// [`GeneratorParams::base_pose_jitter_rad`]), and the idle left arm. Default: the
+    /// arm hanging beside the chair, slightly abducted and with the elbow slightly
+    /// flexed, `[0.05, 0.12, 0, 0.20, 0, 0]`.
+    #[serde(default = "default_rest_arm")]
+    pub rest_arm_rad: [f64; 6],
+}
+
+fn default_rest_arm() -> [f64; 6] {
+    REST_ARM
 }
 
 impl Default for GeneratorParams {
@@ -329,6 +342,7 @@ impl Default for GeneratorParams {
             marker_noise_m: 0.003,
             hand_preshape_end: 0.7,
             hand_shape_jitter_m: 0.003,
+            rest_arm_rad: REST_ARM,
         }
     }
 }
@@ -806,7 +820,7 @@ impl Generator {
         };
         // The base pose must be a valid configuration (limits): check once.
         let mut rest = [0.0; MOVING];
-        rest[2..].copy_from_slice(&REST_ARM);
+        rest[2..].copy_from_slice(&gen.params.rest_arm_rad);
         let q = gen.full_configuration(&rest);
         gen.model.check_limits(&q)?;
         Ok(gen)
@@ -849,7 +863,7 @@ impl Generator {
             q[d] = moving[2 + k];
         }
         for (k, &d) in self.left_dofs.iter().enumerate() {
-            q[d] = REST_ARM[k];
+            q[d] = self.params.rest_arm_rad[k];
         }
         q
     }
@@ -912,7 +926,7 @@ impl Generator {
             ("base_rx", 0.0),
         ];
         for (k, n) in LEFT_ARM_JOINTS.iter().enumerate() {
-            all.push((n, REST_ARM[k]));
+            all.push((n, self.params.rest_arm_rad[k]));
         }
         all.extend_from_slice(locks);
         Ok(self.model.with_locked_joints(&all)?)
@@ -1046,7 +1060,7 @@ impl Generator {
             q[0] = 0.5 * p.base_pose_jitter_rad * gauss(rng);
             q[1] = 0.5 * p.base_pose_jitter_rad * gauss(rng);
             for k in 0..6 {
-                q[2 + k] = REST_ARM[k] + p.base_pose_jitter_rad * gauss(rng);
+                q[2 + k] = p.rest_arm_rad[k] + p.base_pose_jitter_rad * gauss(rng);
             }
             q
         };

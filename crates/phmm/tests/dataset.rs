@@ -435,3 +435,56 @@ fn the_joint_trajectory_reproduces_the_markers() {
         );
     }
 }
+
+/// `GeneratorParams::rest_arm_rad` sets where each movement starts and ends (within the
+/// base-pose jitter, σ = 0.02 rad) and the idle left arm (exactly); a rest pose
+/// outside the joint limits is refused.
+#[test]
+fn the_rest_pose_is_a_setting() {
+    let rest = [0.35, 0.15, 0.0, 1.2, 0.0, 0.0];
+    let g = Generator::new(GeneratorParams {
+        rest_arm_rad: rest,
+        elbow_lift_rad: 0.3,
+        shoulder_lift_rad: -0.1,
+        ..GeneratorParams::default()
+    })
+    .unwrap();
+    let m = g.model();
+    let r = g.record(Action::Pointing, [0.5, 0.5], 3).unwrap();
+    let right: Vec<usize> = [
+        "r_shoulder_flex",
+        "r_shoulder_abd",
+        "r_shoulder_rot",
+        "r_elbow_flex",
+    ]
+    .iter()
+    .map(|n| m.dof_index(n).unwrap())
+    .collect();
+    let left: Vec<usize> = [
+        "l_shoulder_flex",
+        "l_shoulder_abd",
+        "l_shoulder_rot",
+        "l_elbow_flex",
+    ]
+    .iter()
+    .map(|n| m.dof_index(n).unwrap())
+    .collect();
+    let first = r.joints.sample(0).unwrap();
+    let last = r.joints.sample(r.joints.len() - 1).unwrap();
+    for (i, (&kr, &kl)) in right.iter().zip(&left).enumerate() {
+        assert!(
+            (first[kr] - rest[i]).abs() < 0.08,
+            "start {i}: {}",
+            first[kr]
+        );
+        assert!((last[kr] - rest[i]).abs() < 0.08, "end {i}: {}", last[kr]);
+        for q in r.joints.samples() {
+            assert_eq!(q[kl], rest[i]);
+        }
+    }
+    assert!(Generator::new(GeneratorParams {
+        rest_arm_rad: [0.0, 0.0, 0.0, 5.0, 0.0, 0.0],
+        ..GeneratorParams::default()
+    })
+    .is_err());
+}
