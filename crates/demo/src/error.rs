@@ -39,6 +39,9 @@ pub enum Error {
     /// From `mocap-pf`.
     #[error(transparent)]
     MocapPf(#[from] mocap_pf::Error),
+    /// From `splines-lwr`.
+    #[error(transparent)]
+    Splines(#[from] splines_lwr::Error),
 }
 
 /// `Result` with this crate's [`Error`].
