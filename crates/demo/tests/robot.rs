@@ -40,8 +40,8 @@ fn an_example_starts_at_home_and_ends_at_the_grasp_point() {
     assert!((palm - grasp_point(&params, [2.0, 0.1])).norm() < 1e-4);
     // Smooth joints: no joint moves more than 0.05 rad in 10 ms.
     for w in ex.positions.chunks(dim).collect::<Vec<_>>().windows(2) {
-        for k in 0..dim {
-            assert!((w[1][k] - w[0][k]).abs() < 0.05);
+        for (a, b) in w[0].iter().zip(w[1]) {
+            assert!((b - a).abs() < 0.05);
         }
     }
     // Out of reach, and non-finite.
