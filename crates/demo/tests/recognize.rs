@@ -1,0 +1,113 @@
+//! Step 3 of the demo (first version): the PHMM of the last part of pointing, its
+//! parameter recovery on motion-capture windows, the run logic of the detector, and
+//! bad input.
+
+#![allow(clippy::unwrap_used)]
+
+use oac_demo::{generator_params, Error, PointingRecognizer, RecognizerParams, SceneParams};
+use phmm::dataset::{Action, Generator};
+use phmm::recognize::Recognition;
+
+fn recognizer() -> (Generator, PointingRecognizer) {
+    let g = Generator::new(generator_params()).unwrap();
+    let place = SceneParams::default().world_from_person();
+    let r = PointingRecognizer::train(&g, &place, &RecognizerParams::default(), 5).unwrap();
+    (g, r)
+}
+
+/// A new movement between the raster positions, seen by motion capture (its markers):
+/// the window ending two frames into the hold recovers the pointed-at position to a
+/// few cm (measured: 3.4 cm mean over these four; paper 02: 2 cm on full movements of
+/// all seven markers).
+#[test]
+fn the_parameter_of_a_motion_capture_window_is_recovered() {
+    let (g, r) = recognizer();
+    let place = r.world_from_person();
+    let w = r.params().window;
+    let mut errors = Vec::new();
+    for (i, uv) in [[0.25, 0.75], [0.7, 0.3], [0.5, 0.5], [0.9, 0.9]]
+        .iter()
+        .enumerate()
+    {
+        let rec = g.record(Action::Pointing, *uv, 1000 + i as u64).unwrap();
+        let (e, wr) = (
+            rec.marker_track("r_elbow").unwrap(),
+            rec.marker_track("r_wrist").unwrap(),
+        );
+        let end = (rec.hold_s[0] * rec.rate_hz).round() as usize + 2;
+        let window: Vec<[f64; 6]> = (end + 1 - w..=end)
+            .map(|t| {
+                let (a, b) = (place * e[t], place * wr[t]);
+                [a.x, a.y, a.z, b.x, b.y, b.z]
+            })
+            .collect();
+        let got = r.recognise(&window).unwrap();
+        let truth = place * nalgebra::Point3::from(nalgebra::Vector3::from(rec.table_point));
+        errors.push((r.table_point(got.u, got.v) - truth).norm());
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean < 0.06, "mean position error {mean} m: {errors:?}");
+}
+
+#[test]
+fn detections_are_runs_above_the_threshold() {
+    let (_, r) = recognizer();
+    let w = r.params().window as f64;
+    let at = |ll_per_frame: f64, u: f64| {
+        Some(Recognition {
+            u,
+            v: 0.5,
+            log_likelihood: ll_per_frame * w,
+            evaluations: 1,
+        })
+    };
+    let t = r.params().threshold;
+    // Frames: none, below, above ×3 (best in the middle), below, above (to the end).
+    let scores = vec![
+        None,
+        at(t - 1.0, 0.1),
+        at(t + 1.0, 0.2),
+        at(t + 3.0, 0.3),
+        at(t + 2.0, 0.4),
+        at(t - 5.0, 0.5),
+        at(t + 0.5, 0.6),
+    ];
+    let d = r.detect(&scores);
+    assert_eq!(d.len(), 2);
+    assert_eq!(
+        (d[0].first_frame, d[0].last_frame, d[0].best_frame),
+        (2, 4, 3)
+    );
+    assert!((d[0].table_uv[0] - 0.3).abs() < 1e-12);
+    assert!((d[0].table_point - r.table_point(0.3, 0.5)).norm() < 1e-12);
+    assert_eq!((d[1].first_frame, d[1].last_frame), (6, 6));
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let (g, r) = recognizer();
+    let place = r.world_from_person();
+    assert!(matches!(
+        r.recognise(&[[0.0; 6]; 3]),
+        Err(Error::InvalidParameter { .. })
+    ));
+    for params in [
+        RecognizerParams {
+            window: 3,
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            train_repetitions: 0,
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            floor_sigma_m: 0.0,
+            ..RecognizerParams::default()
+        },
+    ] {
+        assert!(matches!(
+            PointingRecognizer::train(&g, place, &params, 1),
+            Err(Error::InvalidParameter { .. })
+        ));
+    }
+}
