@@ -1,6 +1,6 @@
 //! The crate graph of docs/architecture.md, checked on the manifests: dependencies
-//! point down only (core ← robot-model ← method crates ← xtask / oac-tests), and no
-//! method crate depends on another method crate.
+//! point down only (core ← robot-model ← method crates ← the demo pipeline ← xtask /
+//! oac-tests), and no method crate depends on another method crate.
 
 use std::path::Path;
 
@@ -10,7 +10,9 @@ fn layer(name: &str) -> Option<u8> {
         "oac-core" => Some(0),
         "robot-model" => Some(1),
         "splines-lwr" | "phmm" | "mocap-pf" | "gepf" | "contour-dtw" | "primitives-crf" => Some(2),
-        "xtask" | "oac-tests" => Some(3),
+        // The end-to-end demo composes the method crates (issue #10).
+        "oac-demo" => Some(3),
+        "xtask" | "oac-tests" => Some(4),
         _ => None,
     }
 }
@@ -79,7 +81,7 @@ fn dependencies_point_down_only() {
         }
         checked += 1;
     }
-    assert_eq!(checked, 10, "expected 8 crates + xtask + oac-tests");
+    assert_eq!(checked, 11, "expected 9 crates + xtask + oac-tests");
 }
 
 #[test]
