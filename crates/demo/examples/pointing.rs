@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let params = SceneParams::default();
     let scene = Scene::build(&generator, &events, &params, seed)?;
-    let recognizer = PointingRecognizer::train(&generator, &scene.world_from_person, &rp, 5)?;
+    let recognizer = PointingRecognizer::train(&generator, &params, &rp, 5)?;
     let tracked = track_scene(
         &scene,
         generator.model(),
@@ -75,9 +75,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scores = recognizer.scores(&features)?;
     let per = t.elapsed().as_secs_f64() / features.len() as f64;
     let truth_scores = recognizer.scores(&truth)?;
-    let w = rp.window as f64;
-    let ll =
-        |s: &Option<phmm::recognize::Recognition>| s.map_or(f64::NAN, |r| r.log_likelihood / w);
+    let ll = |s: &Option<oac_demo::WindowScore>| {
+        s.map_or(f64::NAN, |r| r.log_ratio_per_frame(rp.window))
+    };
     let mut idle_max = f64::NEG_INFINITY;
     for (k, s) in scores.iter().enumerate() {
         if scene.is_idle(k) {
@@ -94,10 +94,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let max_in = (e.start_frame..=e.end_frame)
             .map(|k| ll(&scores[k]))
             .fold(f64::NEG_INFINITY, f64::max);
-        println!("event at rest frame {}: tracked ll/frame {} (max in movement {max_in:.1})\n   truth ll/frame {}", e.rest_frame, row.join(" "), trow.join(" "));
+        println!("event at rest frame {}: tracked log-ratio/frame {} (max in movement {max_in:.1})\n   truth  log-ratio/frame {}", e.rest_frame, row.join(" "), trow.join(" "));
     }
     println!(
-        "max ll/frame in idle frames: {idle_max:.1}; {:.1} ms per recognition",
+        "max log-ratio/frame in idle frames: {idle_max:.1}; {:.1} ms per recognition",
         1e3 * per
     );
     for d in recognizer.detect(&scores) {

@@ -7,7 +7,7 @@ pub mod scene;
 pub mod track;
 
 pub use error::{Error, Result};
-pub use recognize::{Detection, Features, PointingRecognizer, RecognizerParams};
+pub use recognize::{Detection, Features, PointingRecognizer, RecognizerParams, WindowScore};
 pub use robot::{example_movement, grasp_point, Reach, ReachLibrary, RobotParams};
 pub use scene::{generator_params, EventTruth, PointingEvent, Scene, SceneParams};
 pub use track::{track_scene, Tracked, TrackedFrame, TrackerSetup};

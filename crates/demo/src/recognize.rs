@@ -15,14 +15,22 @@
 //! [`RecognizerParams::floor_sigma_m`]², which stands for the tracker's error (the
 //! training data are motion capture, the test data tracked).
 //!
+//! **The idle model**: the absolute likelihood of tracked windows does not tell
+//! pointing from idling (the resting hand lies inside the pointed-at region, and the
+//! tracker's errors lower every likelihood), so the test is a likelihood ratio against
+//! a model of idle windows: one diagonal Gaussian of the elbow and wrist, fitted to the
+//! idle frames of a training scene ([`crate::scene::Scene`] with its own seed and
+//! events), floored the same way.
+//!
 //! **Online** ([`PointingRecognizer::detect`]): at every frame the window of the last
 //! `window` tracked frames is recognised (phmm's two-stage maximisation of
-//! `ln P(X | λ^{uv})`); the frame counts as pointing when the mean log-likelihood per
-//! frame exceeds [`RecognizerParams::threshold`]. A run of pointing frames is one
-//! detection; its position is the recognised parameter of its most likely frame,
-//! mapped to the table.
+//! `ln P(X | λ^{uv})`); the frame counts as pointing when the log-likelihood ratio
+//! against the idle model, per frame, exceeds [`RecognizerParams::threshold`]. A run of
+//! pointing frames is one detection; its position is the recognised parameter of its
+//! most likely frame, mapped to the table.
 
 use crate::error::{Error, Result};
+use crate::scene::{PointingEvent, Scene, SceneParams};
 use nalgebra::{Isometry3, Point3};
 use oac_core::rng::item_seed;
 use phmm::dataset::{Action, Generator};
@@ -45,14 +53,19 @@ pub struct RecognizerParams {
     pub train_repetitions: usize,
     /// Floor of every emission σ (m).
     pub floor_sigma_m: f64,
-    /// A frame is pointing when the window's log-likelihood per frame exceeds this.
+    /// A frame is pointing when the window's log-likelihood ratio (PHMM against the idle
+    /// model) per frame exceeds this.
     pub threshold: f64,
 }
 
 impl Default for RecognizerParams {
     /// A 12-frame window (0.48 s at 25 Hz: the second half of the reach) ending 2
     /// frames into the hold; 4 states staying 2–4 frames; 6 recordings per raster
-    /// position; σ floor 3 cm; threshold −10 per frame.
+    /// position; σ floor 5 cm (about the tracker's median error); threshold 8 per
+    /// frame. The floor and threshold are provisional, read off one training scene
+    /// (`--example pointing`, seed 11: idle frames up to 6.2, the four movements'
+    /// maxima 4.9, 37.9, 13.8 and 17.5); they are still to be chosen properly on
+    /// several training scenes.
     fn default() -> Self {
         Self {
             window: 12,
@@ -60,8 +73,8 @@ impl Default for RecognizerParams {
             states: 4,
             durations: (2, 4),
             train_repetitions: 6,
-            floor_sigma_m: 0.03,
-            threshold: -10.0,
+            floor_sigma_m: 0.05,
+            threshold: 8.0,
         }
     }
 }
@@ -79,8 +92,24 @@ pub struct Detection {
     pub table_uv: [f64; 2],
     /// The pointed-at table point (world, m).
     pub table_point: Point3<f64>,
-    /// Its log-likelihood per frame.
-    pub log_likelihood_per_frame: f64,
+    /// Its log-likelihood ratio per frame (PHMM against the idle model).
+    pub log_ratio_per_frame: f64,
+}
+
+/// The score of one window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WindowScore {
+    /// The PHMM's recognised parameter and its log-likelihood.
+    pub recognition: Recognition,
+    /// The idle model's log-likelihood of the window.
+    pub idle_log_likelihood: f64,
+}
+
+impl WindowScore {
+    /// `(ln P(X | λ^{uv}) − ln P(X | idle)) / window`.
+    pub fn log_ratio_per_frame(&self, window: usize) -> f64 {
+        (self.recognition.log_likelihood - self.idle_log_likelihood) / window.max(1) as f64
+    }
 }
 
 /// The trained recogniser (module docs).
@@ -88,6 +117,7 @@ pub struct Detection {
 pub struct PointingRecognizer {
     params: RecognizerParams,
     grid: ExemplarGrid,
+    idle: Hmm,
     recog: RecogParams,
     generator_table: [Point3<f64>; 3],
     world_from_person: Isometry3<f64>,
@@ -97,18 +127,21 @@ pub struct PointingRecognizer {
 pub type Features = [f64; 6];
 
 impl PointingRecognizer {
-    /// Trains the PHMM on recordings of `generator` placed by `world_from_person`
-    /// (module docs); recording `k` draws from `item_seed(seed, k)`.
+    /// Trains the PHMM on recordings of `generator` placed as `scene` places the person,
+    /// and the idle model on the idle frames of a training scene (module docs);
+    /// recording `k` draws from `item_seed(seed, k)`, the training scene from
+    /// `item_seed(seed, u64::MAX)`.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a window too short for the states, or zero
     /// repetitions; generator and training errors.
     pub fn train(
         generator: &Generator,
-        world_from_person: &Isometry3<f64>,
+        scene: &SceneParams,
         params: &RecognizerParams,
         seed: u64,
     ) -> Result<Self> {
+        let world_from_person = &scene.world_from_person();
         let (d_min, d_max) = params.durations;
         if params.states == 0 || params.states * d_min > params.window || params.window == 0 {
             return Err(Error::InvalidParameter {
@@ -188,10 +221,12 @@ impl PointingRecognizer {
         };
         let s = train_synchronized(init, &refs, &sync)?;
         let grid = ExemplarGrid::new(coords.to_vec(), coords.to_vec(), s.exemplars)?;
+        let idle = idle_model(generator, scene, params, item_seed(seed, u64::MAX))?;
         let table = |u: f64, v: f64| world_from_person * generator.table_point(u, v);
         Ok(Self {
             params: *params,
             grid,
+            idle,
             recog: RecogParams::default(),
             generator_table: [table(0.0, 0.0), table(1.0, 0.0), table(0.0, 1.0)],
             world_from_person: *world_from_person,
@@ -215,11 +250,12 @@ impl PointingRecognizer {
         &self.world_from_person
     }
 
-    /// Recognises one window of [`RecognizerParams::window`] frames.
+    /// Recognises one window of [`RecognizerParams::window`] frames and scores it
+    /// under the idle model.
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for a window of another length; recognition errors.
-    pub fn recognise(&self, window: &[Features]) -> Result<Recognition> {
+    pub fn recognise(&self, window: &[Features]) -> Result<WindowScore> {
         if window.len() != self.params.window {
             return Err(Error::InvalidParameter {
                 name: "window length",
@@ -228,7 +264,14 @@ impl PointingRecognizer {
             });
         }
         let seq: Vec<f64> = window.iter().flatten().copied().collect();
-        Ok(self.grid.recognise(&seq, &self.recog)?)
+        let recognition = self.grid.recognise(&seq, &self.recog)?;
+        let idle_log_likelihood = self
+            .idle
+            .log_likelihood(&seq, &mut phmm::Workspace::new())?;
+        Ok(WindowScore {
+            recognition,
+            idle_log_likelihood,
+        })
     }
 
     /// Per frame of `features` the window's log-likelihood per frame (`None` for the
@@ -236,7 +279,7 @@ impl PointingRecognizer {
     ///
     /// # Errors
     /// As [`PointingRecognizer::recognise`].
-    pub fn scores(&self, features: &[Features]) -> Result<Vec<Option<Recognition>>> {
+    pub fn scores(&self, features: &[Features]) -> Result<Vec<Option<WindowScore>>> {
         let w = self.params.window;
         (0..features.len())
             .map(|t| {
@@ -251,30 +294,32 @@ impl PointingRecognizer {
 
     /// The detections in per-frame `scores` ([`PointingRecognizer::scores`]) at the
     /// threshold (module docs).
-    pub fn detect(&self, scores: &[Option<Recognition>]) -> Vec<Detection> {
-        let w = self.params.window as f64;
+    pub fn detect(&self, scores: &[Option<WindowScore>]) -> Vec<Detection> {
+        let w = self.params.window;
         let mut out: Vec<Detection> = Vec::new();
         let mut open: Option<Detection> = None;
         for (t, s) in scores.iter().enumerate() {
-            let above = s.filter(|r| r.log_likelihood / w > self.params.threshold);
+            let above = s
+                .map(|s| (s.recognition, s.log_ratio_per_frame(w)))
+                .filter(|(_, lr)| *lr > self.params.threshold);
             match (above, open.as_mut()) {
-                (Some(r), Some(d)) => {
+                (Some((r, lr)), Some(d)) => {
                     d.last_frame = t;
-                    if r.log_likelihood / w > d.log_likelihood_per_frame {
+                    if lr > d.log_ratio_per_frame {
                         d.best_frame = t;
                         d.table_uv = [r.u, r.v];
                         d.table_point = self.table_point(r.u, r.v);
-                        d.log_likelihood_per_frame = r.log_likelihood / w;
+                        d.log_ratio_per_frame = lr;
                     }
                 }
-                (Some(r), None) => {
+                (Some((r, lr)), None) => {
                     open = Some(Detection {
                         first_frame: t,
                         last_frame: t,
                         best_frame: t,
                         table_uv: [r.u, r.v],
                         table_point: self.table_point(r.u, r.v),
-                        log_likelihood_per_frame: r.log_likelihood / w,
+                        log_ratio_per_frame: lr,
                     });
                 }
                 (None, _) => {
@@ -287,4 +332,45 @@ impl PointingRecognizer {
         out.extend(open);
         out
     }
+}
+
+/// The idle model: one diagonal Gaussian (a one-state HMM) of the elbow and wrist in
+/// the idle frames of a training scene with its own events (module docs).
+fn idle_model(
+    generator: &Generator,
+    scene: &SceneParams,
+    params: &RecognizerParams,
+    seed: u64,
+) -> Result<Hmm> {
+    use rand::RngExt;
+    let mut rng = oac_core::rng::item_rng(seed, 0);
+    let events: Vec<PointingEvent> = (0..4)
+        .map(|k| PointingEvent {
+            table_uv: [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)],
+            seed: item_seed(seed, 1 + k),
+        })
+        .collect();
+    let training = Scene::build(generator, &events, scene, item_seed(seed, 9))?;
+    let m = generator.model();
+    let (elbow, wrist) = (m.point_index("r_elbow")?, m.point_index("r_wrist")?);
+    let mut state = m.new_state();
+    let mut frames = Vec::new();
+    for (k, q) in training.configurations.iter().enumerate() {
+        if training.is_idle(k) {
+            m.forward(q, &mut state)?;
+            let (e, w) = (
+                m.point_position(&state, elbow)?,
+                m.point_position(&state, wrist)?,
+            );
+            frames.extend_from_slice(&[e.x, e.y, e.z, w.x, w.y, w.z]);
+        }
+    }
+    let floor = params.floor_sigma_m * params.floor_sigma_m;
+    Ok(Hmm::left_right_from_segments(
+        &[frames.as_slice()],
+        6,
+        1,
+        CovarianceKind::Diagonal,
+        floor,
+    )?)
 }

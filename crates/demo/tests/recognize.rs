@@ -4,20 +4,22 @@
 
 #![allow(clippy::unwrap_used)]
 
-use oac_demo::{generator_params, Error, PointingRecognizer, RecognizerParams, SceneParams};
+use oac_demo::{
+    generator_params, Error, PointingRecognizer, RecognizerParams, SceneParams, WindowScore,
+};
 use phmm::dataset::{Action, Generator};
 use phmm::recognize::Recognition;
 
 fn recognizer() -> (Generator, PointingRecognizer) {
     let g = Generator::new(generator_params()).unwrap();
-    let place = SceneParams::default().world_from_person();
-    let r = PointingRecognizer::train(&g, &place, &RecognizerParams::default(), 5).unwrap();
+    let r = PointingRecognizer::train(&g, &SceneParams::default(), &RecognizerParams::default(), 5)
+        .unwrap();
     (g, r)
 }
 
 /// A new movement between the raster positions, seen by motion capture (its markers):
 /// the window ending two frames into the hold recovers the pointed-at position to a
-/// few cm (measured: 3.4 cm mean over these four; paper 02: 2 cm on full movements of
+/// few cm (measured: 3.6 cm mean over these four; paper 02: 2 cm on full movements of
 /// all seven markers).
 #[test]
 fn the_parameter_of_a_motion_capture_window_is_recovered() {
@@ -41,7 +43,7 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
                 [a.x, a.y, a.z, b.x, b.y, b.z]
             })
             .collect();
-        let got = r.recognise(&window).unwrap();
+        let got = r.recognise(&window).unwrap().recognition;
         let truth = place * nalgebra::Point3::from(nalgebra::Vector3::from(rec.table_point));
         errors.push((r.table_point(got.u, got.v) - truth).norm());
     }
@@ -53,12 +55,15 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
 fn detections_are_runs_above_the_threshold() {
     let (_, r) = recognizer();
     let w = r.params().window as f64;
-    let at = |ll_per_frame: f64, u: f64| {
-        Some(Recognition {
-            u,
-            v: 0.5,
-            log_likelihood: ll_per_frame * w,
-            evaluations: 1,
+    let at = |ratio_per_frame: f64, u: f64| {
+        Some(WindowScore {
+            recognition: Recognition {
+                u,
+                v: 0.5,
+                log_likelihood: ratio_per_frame * w - 7.0,
+                evaluations: 1,
+            },
+            idle_log_likelihood: -7.0,
         })
     };
     let t = r.params().threshold;
@@ -86,7 +91,6 @@ fn detections_are_runs_above_the_threshold() {
 #[test]
 fn bad_input_is_an_error() {
     let (g, r) = recognizer();
-    let place = r.world_from_person();
     assert!(matches!(
         r.recognise(&[[0.0; 6]; 3]),
         Err(Error::InvalidParameter { .. })
@@ -106,8 +110,60 @@ fn bad_input_is_an_error() {
         },
     ] {
         assert!(matches!(
-            PointingRecognizer::train(&g, place, &params, 1),
+            PointingRecognizer::train(&g, &SceneParams::default(), &params, 1),
             Err(Error::InvalidParameter { .. })
         ));
+    }
+}
+
+/// On motion-capture data of a scene (the true elbow and wrist), every pointing
+/// movement's peak log-likelihood ratio against the idle model exceeds every idle
+/// window's.
+#[test]
+fn pointing_outscores_idling_on_motion_capture_data() {
+    use oac_demo::{PointingEvent, Scene};
+    let (g, r) = recognizer();
+    let events = [
+        PointingEvent {
+            table_uv: [0.2, 0.7],
+            seed: 31,
+        },
+        PointingEvent {
+            table_uv: [0.8, 0.4],
+            seed: 32,
+        },
+    ];
+    let scene = Scene::build(&g, &events, &SceneParams::default(), 33).unwrap();
+    let m = g.model();
+    let (pe, pw) = (
+        m.point_index("r_elbow").unwrap(),
+        m.point_index("r_wrist").unwrap(),
+    );
+    let mut state = m.new_state();
+    let features: Vec<[f64; 6]> = scene
+        .configurations
+        .iter()
+        .map(|q| {
+            m.forward(q, &mut state).unwrap();
+            let (e, w) = (
+                m.point_position(&state, pe).unwrap(),
+                m.point_position(&state, pw).unwrap(),
+            );
+            [e.x, e.y, e.z, w.x, w.y, w.z]
+        })
+        .collect();
+    let scores = r.scores(&features).unwrap();
+    let w = r.params().window;
+    let ratio = |k: usize| scores[k].map_or(f64::NEG_INFINITY, |s| s.log_ratio_per_frame(w));
+    // Idle windows: every frame of the window idle.
+    let idle_max = (w..scene.len())
+        .filter(|&k| (k + 1 - w..=k).all(|j| scene.is_idle(j)))
+        .map(ratio)
+        .fold(f64::NEG_INFINITY, f64::max);
+    for e in &scene.events {
+        let peak = (e.start_frame..=e.end_frame)
+            .map(ratio)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(peak > idle_max, "movement peak {peak} vs idle {idle_max}");
     }
 }
