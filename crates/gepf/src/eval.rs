@@ -373,15 +373,7 @@ pub const WALK_FRAMES: usize = 130;
 pub const FRAME_RATE_HZ: f64 = 25.0;
 /// The limbs of the full body and their joints (all 18 joint DOF of the 24).
 pub const LIMBS: [(&str, &[&str]); 4] = [
-    (
-        "right arm",
-        &[
-            "r_shoulder_flex",
-            "r_shoulder_abd",
-            "r_shoulder_rot",
-            "r_elbow_flex",
-        ],
-    ),
+    ("right arm", &ARM_JOINTS),
     (
         "left arm",
         &[
@@ -635,8 +627,12 @@ pub fn limb_dofs(body: &ArticulatedBody) -> Result<Vec<Vec<usize>>> {
         .collect()
 }
 
-/// Marks every link in the subtree below joint `joint` (the links it moves).
-fn subtree_links(model: &robot_model::Model, joint: &str) -> Result<Vec<bool>> {
+/// Marks every link of `model` in the subtree below joint `joint` (the links it
+/// moves), indexed like `Model::links`.
+///
+/// # Errors
+/// [`Error::Model`] if the model has no joint `joint`.
+pub fn subtree_links(model: &robot_model::Model, joint: &str) -> Result<Vec<bool>> {
     let root = model
         .joints()
         .iter()

@@ -69,8 +69,8 @@ fn a_short_noise_free_run_tracks_the_arm() {
 }
 
 use gepf::eval::{
-    body_truth, limb_dofs, run_body, walk_truth, BodyConfig, BodyError, BodyRun, BODY_FRAMES,
-    LIMBS, LOST_BASE_M, WALK_FRAMES,
+    body_truth, limb_dofs, run_body, subtree_links, walk_truth, BodyConfig, BodyError, BodyRun,
+    BODY_FRAMES, LIMBS, LOST_BASE_M, WALK_FRAMES,
 };
 use gepf::{DepthFrame, DepthSensor};
 
@@ -92,24 +92,8 @@ fn limb_points(body: &ArticulatedBody, config: &BodyConfig, q: &[f64]) -> [usize
         .unwrap();
     let mut out = [0; 4];
     for (o, (_, joints)) in out.iter_mut().zip(LIMBS) {
-        let j = m.joint_index(joints[0]).unwrap();
-        let root = m.joints()[j].child;
-        *o = frame
-            .links
-            .iter()
-            .filter(|&&l| {
-                let mut k = l;
-                loop {
-                    if k == root {
-                        return true;
-                    }
-                    match m.links()[k].parent_joint {
-                        Some(j) => k = m.joints()[j].parent,
-                        None => return false,
-                    }
-                }
-            })
-            .count();
+        let links = subtree_links(m, joints[0]).unwrap();
+        *o = frame.links.iter().filter(|&&l| links[l]).count();
     }
     out
 }
