@@ -387,6 +387,7 @@ impl Gepf {
             l.observe(points, &mut self.observation);
         }
         let observation = &self.observation;
+        let s2 = 2.0 * self.params.likelihood_sigma_m.powi(2);
         // 3.–5. Propagate, descend and weigh, in parallel.
         let results: Vec<Result<Descended>> = parents
             .par_iter()
@@ -425,7 +426,6 @@ impl Gepf {
                     body.apply(&mut q, noise.as_slice(), ws)?;
                     let before = q.clone();
                     let report = tracker.track_checked(body, points, &mut q)?;
-                    let s2 = 2.0 * self.params.likelihood_sigma_m.powi(2);
                     let log_w = match (likelihood, scratch.as_mut()) {
                         (Some(l), Some(s)) => l.log_weight(&q, observation, s)?,
                         _ => -report.mean_sq_residual / s2,

@@ -4,53 +4,18 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::{capture, sensor};
+
 use gepf::{
-    ArticulatedBody, CellObservation, DepthFrame, DepthLikelihood, DepthLikelihoodParams,
-    DepthParams, DepthSensor, Error, Gepf, GepfParams,
+    ArticulatedBody, CellObservation, DepthLikelihood, DepthLikelihoodParams, Error, Gepf,
+    GepfParams,
 };
 use nalgebra::Point3;
-use rand::SeedableRng;
 
 fn pose(body: &ArticulatedBody) -> Vec<f64> {
-    let m = body.model();
-    let mut q = m.neutral_configuration();
-    let [tx, _, tz, rz, _, _] = body.base_dofs();
-    q[tx] = 2.5;
-    q[tz] = 0.95;
-    q[rz] = std::f64::consts::PI;
-    q[m.dof_index("r_shoulder_abd").unwrap()] = 0.6;
-    q[m.dof_index("r_elbow_flex").unwrap()] = 0.9;
-    q
-}
-
-fn sensor(body: &ArticulatedBody, depth_sigma_m: f64, lateral_sigma_m: f64) -> DepthSensor {
-    let camera =
-        DepthSensor::look_at(Point3::new(0.0, 0.0, 1.2), Point3::new(2.5, 0.0, 0.9)).unwrap();
-    DepthSensor::new(
-        body.model().clone(),
-        DepthParams {
-            target_points: 5000,
-            depth_sigma_m,
-            lateral_sigma_m,
-            ..DepthParams::default()
-        },
-        camera,
-    )
-    .unwrap()
-}
-
-fn capture(body: &ArticulatedBody, sensor: &mut DepthSensor, q: &[f64], seed: u64) -> DepthFrame {
-    let mut state = body.model().new_state();
-    body.model().forward(q, &mut state).unwrap();
-    let mut frame = DepthFrame::default();
-    sensor
-        .capture(
-            &state,
-            &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-            &mut frame,
-        )
-        .unwrap();
-    frame
+    common::pose(body, &[("r_shoulder_abd", 0.6), ("r_elbow_flex", 0.9)])
 }
 
 /// Known answer by construction: one point on the ray through the centre of every

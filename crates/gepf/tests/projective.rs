@@ -4,60 +4,33 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod common;
+
+use common::capture;
+
 use gepf::{
-    ArticulatedBody, DepthFrame, DepthParams, DepthSensor, Error, Gepf, GepfParams,
-    GradientTracker, IcpParams, ProjectiveAssociation, ProjectiveParams,
+    ArticulatedBody, DepthParams, DepthSensor, Error, Gepf, GepfParams, GradientTracker, IcpParams,
+    ProjectiveAssociation, ProjectiveParams,
 };
 use nalgebra::Point3;
-use rand::SeedableRng;
 
 fn pose(body: &ArticulatedBody) -> Vec<f64> {
-    let m = body.model();
-    let mut q = m.neutral_configuration();
-    let [tx, _, tz, rz, _, _] = body.base_dofs();
-    q[tx] = 2.5;
-    q[tz] = 0.95;
-    q[rz] = std::f64::consts::PI;
-    for (name, v) in [
-        ("r_shoulder_abd", 0.6),
-        ("r_elbow_flex", 0.9),
-        ("l_shoulder_flex", 0.4),
-        ("l_elbow_flex", 0.8),
-        ("r_hip_flex", 0.3),
-        ("r_knee_flex", 0.4),
-    ] {
-        q[m.dof_index(name).unwrap()] = v;
-    }
-    q
+    common::pose(
+        body,
+        &[
+            ("r_shoulder_abd", 0.6),
+            ("r_elbow_flex", 0.9),
+            ("l_shoulder_flex", 0.4),
+            ("l_elbow_flex", 0.8),
+            ("r_hip_flex", 0.3),
+            ("r_knee_flex", 0.4),
+        ],
+    )
 }
 
+/// The noise-free-laterally sensor of these tests.
 fn sensor(body: &ArticulatedBody, depth_sigma_m: f64) -> DepthSensor {
-    let camera =
-        DepthSensor::look_at(Point3::new(0.0, 0.0, 1.2), Point3::new(2.5, 0.0, 0.9)).unwrap();
-    DepthSensor::new(
-        body.model().clone(),
-        DepthParams {
-            target_points: 5000,
-            depth_sigma_m,
-            lateral_sigma_m: 0.0,
-            ..DepthParams::default()
-        },
-        camera,
-    )
-    .unwrap()
-}
-
-fn capture(body: &ArticulatedBody, s: &mut DepthSensor, q: &[f64], seed: u64) -> DepthFrame {
-    let mut state = body.model().new_state();
-    body.model().forward(q, &mut state).unwrap();
-    let mut frame = DepthFrame::default();
-    s.capture(
-        &state,
-        &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
-        &mut frame,
-    )
-    .unwrap();
-    frame
+    common::sensor(body, depth_sigma_m, 0.0)
 }
 
 /// At the true pose on noise-free points, a point is matched with the hit of its own
