@@ -3,6 +3,7 @@
 //! Orchestration only; the algorithms live in the crates.
 
 pub mod azad2007;
+pub mod demo;
 pub mod figure;
 pub mod gen;
 pub mod grest2007;

@@ -6,6 +6,8 @@
 //!   evaluation protocols, prints each table beside the paper's numbers, writes
 //!   `docs/results/<paper>[.quick].{md,json}`, and with `--check` fails when a metric
 //!   is worse than the committed baseline of the same mode beyond its tolerance.
+//! - `cargo xtask demo [--quick] [--check] [--seed N]` runs the joint demo end to end
+//!   (issue #10) and writes `docs/results/demo[.quick].{md,json}` and its MCAP file.
 //!
 //! Orchestration only: the algorithms and protocols live in the crates.
 
@@ -50,6 +52,19 @@ enum Command {
         #[arg(long, default_value_t = registry::DEFAULT_SEED)]
         seed: u64,
     },
+    /// Run the joint demo end to end (issue #10): prints every pointing event, writes
+    /// docs/results/demo[.quick].{md,json} and target/demo/demo[.quick].mcap.
+    Demo {
+        /// A shorter scene and training (3 events, 27 training movements).
+        #[arg(long)]
+        quick: bool,
+        /// Fail when a metric is worse than the committed baseline beyond its tolerance.
+        #[arg(long)]
+        check: bool,
+        /// Base seed (the test scene's seeds derive from it).
+        #[arg(long, default_value_t = registry::DEFAULT_SEED)]
+        seed: u64,
+    },
     /// List the papers and datasets and whether they are implemented.
     List,
 }
@@ -87,6 +102,24 @@ fn main() -> Result<()> {
             };
             let outcome =
                 report::run_evals(&selected, &ctx, &results, check).context("evaluation failed")?;
+            if outcome.regressions > 0 {
+                bail!(
+                    "{} metric(s) worse than the committed baseline (see above)",
+                    outcome.regressions
+                );
+            }
+            Ok(())
+        }
+        Command::Demo { quick, check, seed } => {
+            let results = root.join("docs").join("results");
+            let ctx = registry::EvalContext {
+                root: root.clone(),
+                quick,
+                seed,
+                git_commit: report::git_commit(&root),
+            };
+            let outcome = report::run_evals(&[&registry::DEMO], &ctx, &results, check)
+                .context("demo failed")?;
             if outcome.regressions > 0 {
                 bail!(
                     "{} metric(s) worse than the committed baseline (see above)",

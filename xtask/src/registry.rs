@@ -138,6 +138,18 @@ pub const PAPERS: &[Paper] = &[
     },
 ];
 
+/// The report's joint demo (`cargo xtask demo`, not part of `eval all`: it trains on
+/// rendered and tracked scenes for minutes).
+pub const DEMO: Paper = Paper {
+    id: "demo",
+    number: "10",
+    title:
+        "The report's joint demo: a person points at the table, the robot reaches there (issue #10)",
+    krate: "oac-demo",
+    issue: 10,
+    eval: Some(crate::demo::eval),
+};
+
 /// Every dataset `gen` knows.
 pub const DATASETS: &[Dataset] = &[
     Dataset {

@@ -9,12 +9,7 @@ use rand::{RngExt, SeedableRng};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let spacing: f64 = std::env::args().nth(1).map_or(Ok(0.05), |s| s.parse())?;
     let params = RobotParams::default();
-    let (x0, x1, y0, y1) = (1.85, 2.20, -0.25, 0.55);
-    let nx = ((x1 - x0) / spacing).round() as usize + 1;
-    let ny = ((y1 - y0) / spacing).round() as usize + 1;
-    let goals: Vec<[f64; 2]> = (0..nx)
-        .flat_map(|i| (0..ny).map(move |j| [x0 + i as f64 * spacing, y0 + j as f64 * spacing]))
-        .collect();
+    let goals = oac_demo::goal_grid(spacing)?;
     let t = std::time::Instant::now();
     let library = ReachLibrary::train(&params, &goals, 8)?;
     println!(

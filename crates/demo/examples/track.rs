@@ -21,7 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = SceneParams::default();
     let scene = Scene::build(&generator, &events, &params, seed)?;
     let setup = TrackerSetup::new(&params);
-    let tracked = track_scene(&scene, generator.model(), &setup, seed, |_, _, _, _| Ok(()))?;
+    let tracked = track_scene(&scene, generator.model(), &setup, seed, |_, _, _, _, _| {
+        Ok(())
+    })?;
     let mut wrist: Vec<f64> = Vec::new();
     for (k, f) in tracked.frames.iter().enumerate() {
         let (e, w) = (

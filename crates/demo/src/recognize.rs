@@ -2,35 +2,41 @@
 //! (paper 02 §5.4: "a PHMM is trained for the last part of pointing movements … the
 //! position is estimated as the most likely parameter of the PHMM over a recent time
 //! window of the elbow and wrist positions, which is recognized as pointing by simple
-//! thresholding").
+//! thresholding"). The design and its calibration: `docs/demo.md`.
 //!
-//! **The PHMM** ([`PointingRecognizer::train`]): phmm's generator (the demo's settings)
-//! records pointing movements on a 3 × 3 raster of table parameters `(u, v)`
-//! ([`RecognizerParams::train_repetitions`] each, their own seeds); from every
-//! recording the window of the right elbow and wrist (6-D, world frame as the scene
-//! places the person) that ends [`RecognizerParams::hold_frames`] into the hold and
-//! is [`RecognizerParams::window`] frames long — the last part of the reach. A
-//! left-right duration HMM per raster position, aligned by phmm's synchronised
-//! training (paper 02 §4.2), makes the exemplar grid; emission variances are floored at
-//! [`RecognizerParams::floor_sigma_m`]², which stands for the tracker's error (the
-//! training data are motion capture, the test data tracked).
+//! **Observations** of a frame: the right elbow and wrist (world, m) and the wrist's
+//! displacement `g · (w_t − w_{t−lag})` ([`RecognizerParams::lag`],
+//! [`RecognizerParams::displacement_gain`]): 9-D. A window of
+//! [`RecognizerParams::window`] frames needs `window + lag` tracked frames
+//! ([`PointingRecognizer::history`]).
+//!
+//! **The PHMM**: pointing movements at a raster of table parameters `(u, v)`
+//! ([`RecognizerParams::raster`]², [`RecognizerParams::train_repetitions`] each); from
+//! each, the window that ends [`RecognizerParams::hold_frames`] after the hand comes to
+//! rest — the last part of the reach. A left-right duration HMM per raster position,
+//! aligned by phmm's synchronised training (paper 02 §4.2), makes the exemplar grid;
+//! emission variances are floored at [`RecognizerParams::floor_sigma_m`]².
+//! [`PointingRecognizer::train_tracked`] takes the movements from a rendered and
+//! tracked training scene (what the recogniser will see, the demo's choice);
+//! [`PointingRecognizer::train`] from phmm's motion-capture markers.
 //!
 //! **The idle model**: the absolute likelihood of tracked windows does not tell
-//! pointing from idling (the resting hand lies inside the pointed-at region, and the
+//! pointing from idling (the resting hand lies near the pointed-at region, and the
 //! tracker's errors lower every likelihood), so the test is a likelihood ratio against
-//! a model of idle windows: one diagonal Gaussian of the elbow and wrist, fitted to the
-//! idle frames of a training scene ([`crate::scene::Scene`] with its own seed and
-//! events), floored the same way.
+//! a model of idle windows: one diagonal Gaussian of the observations in the idle
+//! frames of the training scene, floored the same way.
 //!
-//! **Online** ([`PointingRecognizer::detect`]): at every frame the window of the last
-//! `window` tracked frames is recognised (phmm's two-stage maximisation of
-//! `ln P(X | λ^{uv})`); the frame counts as pointing when the log-likelihood ratio
-//! against the idle model, per frame, exceeds [`RecognizerParams::threshold`]. A run of
-//! pointing frames is one detection; its position is the recognised parameter of its
-//! most likely frame, mapped to the table.
+//! **Online** ([`PointingRecognizer::score_at`], [`Detector`]): from
+//! [`RecognizerParams::warmup_frames`] on, the window of the last frames is recognised
+//! at every frame (phmm's two-stage maximisation of `ln P(X | λ^{uv})`); a frame counts
+//! as pointing when the log-likelihood ratio against the idle model, per window frame,
+//! exceeds [`RecognizerParams::threshold`]; [`Detector`] turns runs of such frames into
+//! reported detections, whose position is the recognised parameter of the run's most
+//! likely frame, mapped to the table.
 
 use crate::error::{Error, Result};
-use crate::scene::{PointingEvent, Scene, SceneParams};
+use crate::scene::{random_events, PointingEvent, Scene, SceneParams};
+use crate::track::{track_scene, TrackedFrame, TrackerSetup};
 use nalgebra::{Isometry3, Point3};
 use oac_core::rng::item_seed;
 use phmm::dataset::{Action, Generator};
@@ -43,12 +49,26 @@ use serde::{Deserialize, Serialize};
 pub struct RecognizerParams {
     /// Window length (frames).
     pub window: usize,
+    /// Lag (frames) of the wrist's displacement feature `g · (w_t − w_{t−lag})`.
+    pub lag: usize,
+    /// Gain `g` of the displacement feature (the σ floor applies to it divided by
+    /// `g`).
+    pub displacement_gain: f64,
     /// The training windows end this many frames after the hand comes to rest.
     pub hold_frames: usize,
+    /// A detection is reported once the ratio has not improved for this many frames.
+    pub settle_frames: usize,
+    /// No new detection opens for this many frames after a report.
+    pub refractory_frames: usize,
+    /// Recognition starts at this frame (the tracker converges from its prior
+    /// meanwhile; the scene's lead-in is longer).
+    pub warmup_frames: usize,
     /// HMM states.
     pub states: usize,
     /// Stay of each state, `[min, max]` frames.
     pub durations: (usize, usize),
+    /// Raster positions per table parameter: exemplars at `(i/(n−1), j/(n−1))`.
+    pub raster: usize,
     /// Training recordings per raster position.
     pub train_repetitions: usize,
     /// Floor of every emission σ (m).
@@ -60,22 +80,106 @@ pub struct RecognizerParams {
 
 impl Default for RecognizerParams {
     /// A 12-frame window (0.48 s at 25 Hz: the second half of the reach) ending 2
-    /// frames into the hold; 4 states staying 2–4 frames; 6 recordings per raster
-    /// position; σ floor 5 cm (about the tracker's median error); threshold 8 per
-    /// frame. The floor and threshold are provisional, read off one training scene
-    /// (`--example pointing`, seed 11: idle frames up to 6.2, the four movements'
-    /// maxima 4.9, 37.9, 13.8 and 17.5); they are still to be chosen properly on
-    /// several training scenes.
+    /// frames into the hold; the wrist's displacement over 4 frames with gain 4; 4
+    /// states staying 2–4 frames; 6 recordings per raster position; σ floor 3 cm;
+    /// recognition from frame 60 (2.4 s); reports 3 frames after the run's best, then
+    /// 60 frames (2.4 s) without new detections; threshold 4 per frame.
+    ///
+    /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
+    /// scenes of four random events each (seeds 11–15; `cargo run --release -p
+    /// oac-demo --example calibrate -- 11 5`), never on the demo's test scene: there
+    /// idle windows reach 2.7 per frame and the twenty movements peak at 5.2 and more,
+    /// and the threshold is the midpoint, rounded. A shorter refractory time lets the
+    /// return of the arm (no model of its own yet) exceed the threshold.
     fn default() -> Self {
         Self {
             window: 12,
+            lag: 4,
+            displacement_gain: 4.0,
             hold_frames: 2,
+            warmup_frames: 60,
+            settle_frames: 3,
+            refractory_frames: 60,
             states: 4,
             durations: (2, 4),
+            raster: 3,
             train_repetitions: 6,
-            floor_sigma_m: 0.05,
-            threshold: 8.0,
+            floor_sigma_m: 0.03,
+            threshold: 4.0,
         }
+    }
+}
+
+impl RecognizerParams {
+    /// [`Error::InvalidParameter`] for a window too short for the states, zero
+    /// repetitions, a bad stay range, or a non-positive floor.
+    pub fn check(&self) -> Result<()> {
+        let (d_min, d_max) = self.durations;
+        if self.states == 0 || self.window == 0 || self.states * d_min > self.window {
+            return Err(Error::InvalidParameter {
+                name: "window",
+                value: self.window as f64,
+                reason: "must hold every state for its shortest stay",
+            });
+        }
+        if d_min == 0 || d_max < d_min {
+            return Err(Error::InvalidParameter {
+                name: "durations.1",
+                value: d_max as f64,
+                reason: "stays need 1 <= min <= max",
+            });
+        }
+        if self.lag == 0 {
+            return Err(Error::InvalidParameter {
+                name: "lag",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if !(self.displacement_gain.is_finite() && self.displacement_gain > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "displacement_gain",
+                value: self.displacement_gain,
+                reason: "must be finite and positive",
+            });
+        }
+        if self.raster < 2 {
+            return Err(Error::InvalidParameter {
+                name: "raster",
+                value: self.raster as f64,
+                reason: "needs at least 2 positions per parameter",
+            });
+        }
+        if self.train_repetitions == 0 {
+            return Err(Error::InvalidParameter {
+                name: "train_repetitions",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if !(self.floor_sigma_m.is_finite() && self.floor_sigma_m > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "floor_sigma_m",
+                value: self.floor_sigma_m,
+                reason: "must be finite and positive",
+            });
+        }
+        if !self.threshold.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "threshold",
+                value: self.threshold,
+                reason: "must be finite",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl RecognizerParams {
+    /// The raster's coordinates of each table parameter: `i / (raster − 1)`.
+    pub fn raster_coords(&self) -> Vec<f64> {
+        let last = self.raster.saturating_sub(1).max(1) as f64;
+        (0..self.raster).map(|i| i as f64 / last).collect()
     }
 }
 
@@ -84,8 +188,10 @@ impl Default for RecognizerParams {
 pub struct Detection {
     /// First frame above the threshold.
     pub first_frame: usize,
-    /// Last frame above the threshold.
+    /// Last frame of the run before the report.
     pub last_frame: usize,
+    /// Frame at which it was reported ([`Detector`]).
+    pub report_frame: usize,
     /// The most likely frame of the run.
     pub best_frame: usize,
     /// Its recognised table parameter.
@@ -141,69 +247,193 @@ impl PointingRecognizer {
         params: &RecognizerParams,
         seed: u64,
     ) -> Result<Self> {
+        params.check()?;
         let world_from_person = &scene.world_from_person();
-        let (d_min, d_max) = params.durations;
-        if params.states == 0 || params.states * d_min > params.window || params.window == 0 {
-            return Err(Error::InvalidParameter {
-                name: "window",
-                value: params.window as f64,
-                reason: "must hold every state for its shortest stay",
-            });
-        }
-        if params.train_repetitions == 0 {
-            return Err(Error::InvalidParameter {
-                name: "train_repetitions",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
-        }
-        if !(params.floor_sigma_m.is_finite() && params.floor_sigma_m > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "floor_sigma_m",
-                value: params.floor_sigma_m,
-                reason: "must be finite and positive",
-            });
-        }
-        let coords = [0.0, 0.5, 1.0];
-        let mut groups: Vec<Vec<Vec<f64>>> = Vec::with_capacity(9);
+        let raster = params.raster_coords();
+        let mut groups: Vec<Vec<Vec<Features>>> = Vec::with_capacity(raster.len().pow(2));
         let mut k = 0u64;
-        for &v in &coords {
-            for &u in &coords {
+        for &v in &raster {
+            for &u in &raster {
                 let mut group = Vec::with_capacity(params.train_repetitions);
                 for _ in 0..params.train_repetitions {
                     let rec = generator.record(Action::Pointing, [u, v], item_seed(seed, k))?;
                     k += 1;
                     let elbow = rec.marker_track("r_elbow")?;
                     let wrist = rec.marker_track("r_wrist")?;
+                    let features: Vec<Features> = elbow
+                        .iter()
+                        .zip(&wrist)
+                        .map(|(e, w)| features(&(world_from_person * e), &(world_from_person * w)))
+                        .collect();
                     let rest = (rec.hold_s[0] * rec.rate_hz).round() as usize;
-                    let end = (rest + params.hold_frames).min(rec.len() - 1);
-                    let start =
-                        (end + 1)
-                            .checked_sub(params.window)
-                            .ok_or(Error::InvalidParameter {
-                                name: "window",
-                                value: params.window as f64,
-                                reason: "longer than the movement before the hold",
-                            })?;
-                    let mut seq = Vec::with_capacity(params.window * 6);
-                    for t in start..=end {
-                        let (e, w) = (world_from_person * elbow[t], world_from_person * wrist[t]);
-                        seq.extend_from_slice(&[e.x, e.y, e.z, w.x, w.y, w.z]);
-                    }
-                    group.push(seq);
+                    group.push(training_window(&features, rest, params)?.to_vec());
                 }
                 groups.push(group);
             }
         }
-        let refs: Vec<Vec<&[f64]>> = groups
+        let idle_scene = Scene::build(
+            generator,
+            &random_events(4, item_seed(seed, u64::MAX)),
+            scene,
+            item_seed(seed, u64::MAX - 1),
+        )?;
+        let m = generator.model();
+        let (elbow, wrist) = (m.point_index("r_elbow")?, m.point_index("r_wrist")?);
+        let mut state = m.new_state();
+        let positions = idle_scene
+            .configurations
+            .iter()
+            .map(|q| {
+                m.forward(q, &mut state)?;
+                Ok(features(
+                    &m.point_position(&state, elbow)?,
+                    &m.point_position(&state, wrist)?,
+                ))
+            })
+            .collect::<Result<Vec<Features>>>()?;
+        let idle = idle_runs(&idle_scene, &positions, 0);
+        Self::fit(generator, scene, params, &groups, &idle)
+    }
+
+    /// Trains on what the recogniser will see: the [`PointingRecognizer::training_scene`]
+    /// of `seed` is rendered and tracked with `setup` like the demo's scenes
+    /// ([`crate::track::track_scene`]), then [`PointingRecognizer::train_on_tracked`].
+    ///
+    /// # Errors
+    /// As [`PointingRecognizer::train`]; tracking errors.
+    pub fn train_tracked(
+        generator: &Generator,
+        scene: &SceneParams,
+        setup: &TrackerSetup,
+        params: &RecognizerParams,
+        seed: u64,
+    ) -> Result<Self> {
+        let training = Self::training_scene(generator, scene, params, seed)?;
+        let tracked = track_scene(
+            &training,
+            generator.model(),
+            setup,
+            item_seed(seed, u64::MAX - 1),
+            |_, _, _, _, _| Ok(()),
+        )?;
+        Self::train_on_tracked(generator, scene, params, &training, &tracked.frames)
+    }
+
+    /// The training scene of [`PointingRecognizer::train_tracked`]: pointing movements
+    /// at the 3 × 3 raster positions, [`RecognizerParams::train_repetitions`] rounds
+    /// (every other round in reverse order, so that consecutive movements differ),
+    /// their seeds and the idle sway's from `seed`, 1.2 s of idle motion between them
+    /// and the scene's lead-in and lead-out.
+    ///
+    /// # Errors
+    /// As [`PointingRecognizer::train`].
+    pub fn training_scene(
+        generator: &Generator,
+        scene: &SceneParams,
+        params: &RecognizerParams,
+        seed: u64,
+    ) -> Result<Scene> {
+        params.check()?;
+        let raster = params.raster_coords();
+        let cells = raster.len().pow(2);
+        let mut events = Vec::with_capacity(cells * params.train_repetitions);
+        for r in 0..params.train_repetitions {
+            for &v in &raster {
+                for &u in &raster {
+                    events.push(PointingEvent {
+                        table_uv: [u, v],
+                        seed: item_seed(seed, events.len() as u64),
+                    });
+                }
+            }
+            if r % 2 == 1 {
+                let n = events.len();
+                events[n - cells..].reverse();
+            }
+        }
+        let training_params = SceneParams {
+            idle_s: TRAINING_IDLE_S,
+            ..*scene
+        };
+        Scene::build(
+            generator,
+            &events,
+            &training_params,
+            item_seed(seed, u64::MAX),
+        )
+    }
+
+    /// Trains on the `tracked` frames of a `training` scene (e.g.
+    /// [`PointingRecognizer::training_scene`]): the PHMM's windows are cut from the
+    /// tracked elbow and wrist at each movement's truth rest frame (its cell is the
+    /// raster position nearest its table parameter), and the idle model is fitted to
+    /// the tracked idle frames after the first two seconds (the tracker starts from its
+    /// prior). The tracker's systematic errors (e.g. of the wrist, whose flexion its
+    /// 14-DOF model locks) are then part of the models.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] unless there is one tracked frame per scene frame;
+    /// [`Error::Empty`] for a raster cell without movements; as
+    /// [`PointingRecognizer::train`].
+    pub fn train_on_tracked(
+        generator: &Generator,
+        scene: &SceneParams,
+        params: &RecognizerParams,
+        training: &Scene,
+        tracked: &[TrackedFrame],
+    ) -> Result<Self> {
+        params.check()?;
+        if tracked.len() != training.len() {
+            return Err(Error::InvalidParameter {
+                name: "tracked frames",
+                value: tracked.len() as f64,
+                reason: "must be one per frame of the training scene",
+            });
+        }
+        let features: Vec<Features> = tracked
+            .iter()
+            .map(|f| features(&f.elbow, &f.wrist))
+            .collect();
+        let n = params.raster;
+        let mut groups: Vec<Vec<Vec<Features>>> = vec![Vec::new(); n * n];
+        for e in &training.events {
+            let [u, v] = e.table_uv;
+            let cell = n * raster_index(v, n) + raster_index(u, n);
+            groups[cell].push(training_window(&features, e.rest_frame, params)?.to_vec());
+        }
+        if groups.iter().any(Vec::is_empty) {
+            return Err(Error::Empty {
+                what: "training movements of a raster cell",
+            });
+        }
+        let idle = idle_runs(training, &features, 50);
+        Self::fit(generator, scene, params, &groups, &idle)
+    }
+
+    /// The PHMM of `groups` (the raster's windows of positions, `v` major) and the
+    /// idle model of the `idle` runs of positions.
+    fn fit(
+        generator: &Generator,
+        scene: &SceneParams,
+        params: &RecognizerParams,
+        groups: &[Vec<Vec<Features>>],
+        idle: &[&[Features]],
+    ) -> Result<Self> {
+        let world_from_person = &scene.world_from_person();
+        let flat: Vec<Vec<Vec<f64>>> = groups
+            .iter()
+            .map(|g| g.iter().map(|w| sequence(w, params)).collect())
+            .collect();
+        let refs: Vec<Vec<&[f64]>> = flat
             .iter()
             .map(|g| g.iter().map(Vec::as_slice).collect())
             .collect();
         let all: Vec<&[f64]> = refs.iter().flatten().copied().collect();
         let floor = params.floor_sigma_m * params.floor_sigma_m;
+        let (d_min, d_max) = params.durations;
         let init = Hmm::left_right_with_durations_from_segments(
             &all,
-            6,
+            DIM,
             params.states,
             d_min,
             d_max,
@@ -220,8 +450,21 @@ impl PointingRecognizer {
             extra_iterations: 0,
         };
         let s = train_synchronized(init, &refs, &sync)?;
-        let grid = ExemplarGrid::new(coords.to_vec(), coords.to_vec(), s.exemplars)?;
-        let idle = idle_model(generator, scene, params, item_seed(seed, u64::MAX))?;
+        let raster = params.raster_coords();
+        let grid = ExemplarGrid::new(raster.clone(), raster, s.exemplars)?;
+        let idle_flat: Vec<f64> = idle.iter().flat_map(|run| sequence(run, params)).collect();
+        if idle_flat.is_empty() {
+            return Err(Error::Empty {
+                what: "idle training frames",
+            });
+        }
+        let idle = Hmm::left_right_from_segments(
+            &[idle_flat.as_slice()],
+            DIM,
+            1,
+            CovarianceKind::Full,
+            floor,
+        )?;
         let table = |u: f64, v: f64| world_from_person * generator.table_point(u, v);
         Ok(Self {
             params: *params,
@@ -231,6 +474,13 @@ impl PointingRecognizer {
             generator_table: [table(0.0, 0.0), table(1.0, 0.0), table(0.0, 1.0)],
             world_from_person: *world_from_person,
         })
+    }
+
+    /// Frames of positions each recognition takes: [`RecognizerParams::window`] +
+    /// [`RecognizerParams::lag`] (the displacement of the first window frame needs
+    /// `lag` before it).
+    pub fn history(&self) -> usize {
+        self.params.window + self.params.lag
     }
 
     /// The settings.
@@ -256,14 +506,14 @@ impl PointingRecognizer {
     /// # Errors
     /// [`Error::InvalidParameter`] for a window of another length; recognition errors.
     pub fn recognise(&self, window: &[Features]) -> Result<WindowScore> {
-        if window.len() != self.params.window {
+        if window.len() != self.history() {
             return Err(Error::InvalidParameter {
                 name: "window length",
                 value: window.len() as f64,
-                reason: "must equal RecognizerParams::window",
+                reason: "must equal RecognizerParams::window + RecognizerParams::lag",
             });
         }
-        let seq: Vec<f64> = window.iter().flatten().copied().collect();
+        let seq = sequence(window, &self.params);
         let recognition = self.grid.recognise(&seq, &self.recog)?;
         let idle_log_likelihood = self
             .idle
@@ -274,103 +524,210 @@ impl PointingRecognizer {
         })
     }
 
-    /// Per frame of `features` the window's log-likelihood per frame (`None` for the
-    /// first `window − 1` frames) and recognised parameter.
+    /// Per frame of `features` the window's score
+    /// ([`PointingRecognizer::score_at`]).
     ///
     /// # Errors
     /// As [`PointingRecognizer::recognise`].
     pub fn scores(&self, features: &[Features]) -> Result<Vec<Option<WindowScore>>> {
-        let w = self.params.window;
         (0..features.len())
-            .map(|t| {
-                if t + 1 < w {
-                    Ok(None)
-                } else {
-                    self.recognise(&features[t + 1 - w..=t]).map(Some)
-                }
-            })
+            .map(|t| self.score_at(features, t))
             .collect()
     }
 
-    /// The detections in per-frame `scores` ([`PointingRecognizer::scores`]) at the
-    /// threshold (module docs).
-    pub fn detect(&self, scores: &[Option<WindowScore>]) -> Vec<Detection> {
-        let w = self.params.window;
-        let mut out: Vec<Detection> = Vec::new();
-        let mut open: Option<Detection> = None;
-        for (t, s) in scores.iter().enumerate() {
-            let above = s
-                .map(|s| (s.recognition, s.log_ratio_per_frame(w)))
-                .filter(|(_, lr)| *lr > self.params.threshold);
-            match (above, open.as_mut()) {
-                (Some((r, lr)), Some(d)) => {
-                    d.last_frame = t;
-                    if lr > d.log_ratio_per_frame {
-                        d.best_frame = t;
-                        d.table_uv = [r.u, r.v];
-                        d.table_point = self.table_point(r.u, r.v);
-                        d.log_ratio_per_frame = lr;
-                    }
-                }
-                (Some((r, lr)), None) => {
-                    open = Some(Detection {
-                        first_frame: t,
-                        last_frame: t,
-                        best_frame: t,
-                        table_uv: [r.u, r.v],
-                        table_point: self.table_point(r.u, r.v),
-                        log_ratio_per_frame: lr,
-                    });
-                }
-                (None, _) => {
-                    if let Some(d) = open.take() {
-                        out.push(d);
-                    }
-                }
-            }
+    /// The score of frame `t` of `features` (the tracked frames from the start):
+    /// `None` before [`RecognizerParams::warmup_frames`] and while fewer than
+    /// [`PointingRecognizer::history`] frames are in.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for `t` beyond `features`; recognition errors.
+    pub fn score_at(&self, features: &[Features], t: usize) -> Result<Option<WindowScore>> {
+        if t >= features.len() {
+            return Err(Error::InvalidParameter {
+                name: "frame",
+                value: t as f64,
+                reason: "beyond the tracked frames",
+            });
         }
-        out.extend(open);
+        let h = self.history();
+        if t < self.params.warmup_frames || t + 1 < h {
+            return Ok(None);
+        }
+        self.recognise(&features[t + 1 - h..=t]).map(Some)
+    }
+
+    /// The detections in per-frame `scores` ([`PointingRecognizer::scores`]) at the
+    /// threshold (module docs; [`Detector`] frame by frame).
+    pub fn detect(&self, scores: &[Option<WindowScore>]) -> Vec<Detection> {
+        let mut detector = Detector::default();
+        let mut out: Vec<Detection> = scores
+            .iter()
+            .enumerate()
+            .filter_map(|(t, s)| detector.push(self, t, s.as_ref()))
+            .collect();
+        out.extend(detector.finish());
         out
     }
 }
 
-/// The idle model: one diagonal Gaussian (a one-state HMM) of the elbow and wrist in
-/// the idle frames of a training scene with its own events (module docs).
-fn idle_model(
-    generator: &Generator,
-    scene: &SceneParams,
-    params: &RecognizerParams,
-    seed: u64,
-) -> Result<Hmm> {
-    use rand::RngExt;
-    let mut rng = oac_core::rng::item_rng(seed, 0);
-    let events: Vec<PointingEvent> = (0..4)
-        .map(|k| PointingEvent {
-            table_uv: [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)],
-            seed: item_seed(seed, 1 + k),
-        })
-        .collect();
-    let training = Scene::build(generator, &events, scene, item_seed(seed, 9))?;
-    let m = generator.model();
-    let (elbow, wrist) = (m.point_index("r_elbow")?, m.point_index("r_wrist")?);
-    let mut state = m.new_state();
-    let mut frames = Vec::new();
-    for (k, q) in training.configurations.iter().enumerate() {
-        if training.is_idle(k) {
-            m.forward(q, &mut state)?;
-            let (e, w) = (
-                m.point_position(&state, elbow)?,
-                m.point_position(&state, wrist)?,
-            );
-            frames.extend_from_slice(&[e.x, e.y, e.z, w.x, w.y, w.z]);
+/// The online run logic. A frame whose window's log-likelihood ratio per frame exceeds
+/// [`RecognizerParams::threshold`] opens a run; the run's most likely frame so far gives
+/// the position. The detection is reported when the ratio has not risen above the
+/// run's best for [`RecognizerParams::settle_frames`] frames, or the run ends, whichever
+/// comes first (the robot need not wait for the person to lower the arm). For
+/// [`RecognizerParams::refractory_frames`] after a report no new run opens: the hold
+/// and the return of the same movement can still exceed the threshold.
+#[derive(Debug, Clone, Default)]
+pub struct Detector {
+    open: Option<(Detection, usize)>,
+    quiet_until: usize,
+}
+
+impl Detector {
+    /// Takes frame `t`'s score (`None`: no window yet); returns the detection reported
+    /// at this frame, if any.
+    pub fn push(
+        &mut self,
+        recognizer: &PointingRecognizer,
+        t: usize,
+        score: Option<&WindowScore>,
+    ) -> Option<Detection> {
+        let p = &recognizer.params;
+        let above = score
+            .map(|s| (s.recognition, s.log_ratio_per_frame(p.window)))
+            .filter(|(_, lr)| *lr > p.threshold);
+        let report = |d: &mut Detection, quiet: &mut usize| {
+            d.report_frame = t;
+            *quiet = t + p.refractory_frames;
+            Some(*d)
+        };
+        match (above, self.open.as_mut()) {
+            (Some((r, lr)), Some((d, since_best))) => {
+                d.last_frame = t;
+                if lr > d.log_ratio_per_frame {
+                    d.best_frame = t;
+                    d.table_uv = [r.u, r.v];
+                    d.table_point = recognizer.table_point(r.u, r.v);
+                    d.log_ratio_per_frame = lr;
+                    *since_best = 0;
+                    None
+                } else {
+                    *since_best += 1;
+                    if *since_best >= p.settle_frames {
+                        let out = report(d, &mut self.quiet_until);
+                        self.open = None;
+                        out
+                    } else {
+                        None
+                    }
+                }
+            }
+            (Some((r, lr)), None) => {
+                if t >= self.quiet_until {
+                    self.open = Some((
+                        Detection {
+                            first_frame: t,
+                            last_frame: t,
+                            best_frame: t,
+                            report_frame: t,
+                            table_uv: [r.u, r.v],
+                            table_point: recognizer.table_point(r.u, r.v),
+                            log_ratio_per_frame: lr,
+                        },
+                        0,
+                    ));
+                }
+                None
+            }
+            (None, Some((d, _))) => {
+                let out = report(d, &mut self.quiet_until);
+                self.open = None;
+                out
+            }
+            (None, None) => None,
         }
     }
-    let floor = params.floor_sigma_m * params.floor_sigma_m;
-    Ok(Hmm::left_right_from_segments(
-        &[frames.as_slice()],
-        6,
-        1,
-        CovarianceKind::Diagonal,
-        floor,
-    )?)
+
+    /// The run still open at the end of the input, if any (reported at its last frame).
+    pub fn finish(self) -> Option<Detection> {
+        self.open.map(|(mut d, _)| {
+            d.report_frame = d.last_frame;
+            d
+        })
+    }
+
+    /// Whether a run is open.
+    pub fn is_open(&self) -> bool {
+        self.open.is_some()
+    }
+}
+
+/// Idle time between the movements of [`PointingRecognizer::train_tracked`]'s
+/// training scene (s).
+const TRAINING_IDLE_S: f64 = 1.2;
+
+/// The index of `x` ∈ [0, 1] on a raster of `n` coordinates (the nearest).
+fn raster_index(x: f64, n: usize) -> usize {
+    let last = n.saturating_sub(1);
+    ((x * last as f64).round().clamp(0.0, last as f64)) as usize
+}
+
+/// Dimension of the models' observations: elbow, wrist and the wrist's displacement
+/// over [`RecognizerParams::lag`] frames.
+const DIM: usize = 9;
+
+/// The models' observation sequence of `positions` (elbow and wrist per frame): one
+/// `DIM`-vector per frame after the first `lag`.
+fn sequence(positions: &[Features], params: &RecognizerParams) -> Vec<f64> {
+    let (lag, gain) = (params.lag, params.displacement_gain);
+    let mut out = Vec::with_capacity(positions.len().saturating_sub(lag) * DIM);
+    for (now, before) in positions.iter().skip(lag).zip(positions) {
+        out.extend_from_slice(now);
+        out.extend((0..3).map(|i| gain * (now[3 + i] - before[3 + i])));
+    }
+    out
+}
+
+/// The runs of consecutive idle frames of `scene` from frame `from` on, as slices of
+/// `positions`.
+fn idle_runs<'a>(scene: &Scene, positions: &'a [Features], from: usize) -> Vec<&'a [Features]> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    for k in from..=positions.len() {
+        let idle = k < positions.len() && scene.is_idle(k);
+        match (idle, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                runs.push(&positions[s..k]);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
+}
+
+/// The features of one frame.
+fn features(elbow: &Point3<f64>, wrist: &Point3<f64>) -> Features {
+    [elbow.x, elbow.y, elbow.z, wrist.x, wrist.y, wrist.z]
+}
+
+/// The training window of a movement whose hand comes to rest at frame `rest` of
+/// `features`: [`RecognizerParams::window`] frames ending
+/// [`RecognizerParams::hold_frames`] after `rest`.
+fn training_window<'a>(
+    features: &'a [Features],
+    rest: usize,
+    params: &RecognizerParams,
+) -> Result<&'a [Features]> {
+    let end = (rest + params.hold_frames).min(features.len().saturating_sub(1));
+    let start =
+        (end + 1)
+            .checked_sub(params.window + params.lag)
+            .ok_or(Error::InvalidParameter {
+                name: "window",
+                value: params.window as f64,
+                reason: "longer than the movement before the hold",
+            })?;
+    Ok(&features[start..=end])
 }

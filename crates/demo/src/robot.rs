@@ -253,6 +253,19 @@ impl ReachLibrary {
         self.library.is_empty()
     }
 
+    /// The arm's joint names, in the order of [`Reach::joints`].
+    pub fn joint_names(&self) -> Vec<&str> {
+        self.arm.model.dof_names()
+    }
+
+    /// The palm's position (world, m) at the arm's joints `q`.
+    ///
+    /// # Errors
+    /// Kinematics errors.
+    pub fn palm_position(&self, q: &[f64; 7]) -> Result<Point3<f64>> {
+        Ok(self.params.world_from_base * self.arm.palm_at(q)?)
+    }
+
     /// Synthesises the reach to `goal`, sampled at `rate_hz`.
     ///
     /// # Errors

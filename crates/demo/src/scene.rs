@@ -27,9 +27,14 @@ use serde::{Deserialize, Serialize};
 /// abduction 0.15, elbow 1.2 rad; phmm's default lets the arms hang beside the chair,
 /// where the table would hide the hands from the robot), so the hands need not lift
 /// over the edge (elbow lift 0.3 rad instead of 1.6, shoulder −0.1 instead of −0.75).
+/// The person shows the robot a place, so the pointing is held: 0.65 s instead of
+/// phmm's 0.24 s (duration 2.6 s with phase fractions rest 0.05, reach 0.30, hold
+/// 0.25, return 0.30 — reach and return last 0.78 s, as phmm's 0.76 s).
 pub fn generator_params() -> GeneratorParams {
     GeneratorParams {
         rate_hz: 25.0,
+        duration_s: 2.6,
+        phase_fractions: [0.05, 0.30, 0.25, 0.30],
         table_height_m: 0.74,
         rest_arm_rad: [0.35, 0.15, 0.0, 1.2, 0.0, 0.0],
         elbow_lift_rad: 0.3,
@@ -46,6 +51,18 @@ pub struct PointingEvent {
     pub table_uv: [f64; 2],
     /// Repetition seed of the movement (phmm's per-repetition variation).
     pub seed: u64,
+}
+
+/// A script of `n` pointing events at table parameters drawn uniformly from
+/// `[0, 1]²`, each with its own repetition seed; everything from `seed`.
+pub fn random_events(n: usize, seed: u64) -> Vec<PointingEvent> {
+    let mut rng = item_rng(seed, 0);
+    (0..n)
+        .map(|k| PointingEvent {
+            table_uv: [rng.random_range(0.0..=1.0), rng.random_range(0.0..=1.0)],
+            seed: oac_core::rng::item_seed(seed, 1 + k as u64),
+        })
+        .collect()
 }
 
 /// Settings of [`Scene::build`].

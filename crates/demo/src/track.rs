@@ -61,7 +61,7 @@ impl TrackerSetup {
 }
 
 /// One tracked frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackedFrame {
     /// The tracked right elbow (world, m).
     pub elbow: Point3<f64>,
@@ -87,8 +87,9 @@ pub struct Tracked {
 }
 
 /// Renders and tracks `scene`, whose configurations are of `render_model` (the
-/// generator's). `on_frame(k, left, right, output)` sees every frame's images and
-/// tracker output (e.g. to log them) before the next frame is rendered.
+/// generator's). `on_frame(k, left, right, output, tracked)` sees every frame's images,
+/// tracker output and tracked elbow and wrist (e.g. to recognise online or to log
+/// them) before the next frame is rendered.
 ///
 /// # Errors
 /// [`Error::Model`] if a model lacks the elbow and wrist points; component errors;
@@ -101,7 +102,7 @@ pub fn track_scene<F>(
     mut on_frame: F,
 ) -> Result<Tracked>
 where
-    F: FnMut(usize, &RgbImage, &RgbImage, &FrameOutput) -> Result<()>,
+    F: FnMut(usize, &RgbImage, &RgbImage, &FrameOutput, &TrackedFrame) -> Result<()>,
 {
     let render_body = UpperBody::from_model(render_model.clone())?;
     let tracker_body = UpperBody::paper()?;
@@ -149,13 +150,14 @@ where
             .model()
             .forward(&frame.estimate.mean, &mut tracker_state)?;
         let at = |m: &Model, s: &robot_model::State, p: usize| m.point_position(s, p);
-        out.frames.push(TrackedFrame {
+        let tracked = TrackedFrame {
             elbow: at(tracker_body.model(), &tracker_state, tracker_points[0])?,
             wrist: at(tracker_body.model(), &tracker_state, tracker_points[1])?,
             true_elbow: at(render_model, &render_state, render_points[0])?,
             true_wrist: at(render_model, &render_state, render_points[1])?,
-        });
-        on_frame(k, &left, &right, &frame)?;
+        };
+        on_frame(k, &left, &right, &frame, &tracked)?;
+        out.frames.push(tracked);
         out.estimates.push(frame.estimate.mean);
     }
     Ok(out)

@@ -5,7 +5,8 @@
 #![allow(clippy::unwrap_used)]
 
 use oac_demo::{
-    generator_params, Error, PointingRecognizer, RecognizerParams, SceneParams, WindowScore,
+    generator_params, Detection, Detector, Error, PointingRecognizer, RecognizerParams,
+    SceneParams, WindowScore,
 };
 use phmm::dataset::{Action, Generator};
 use phmm::recognize::Recognition;
@@ -25,7 +26,6 @@ fn recognizer() -> (Generator, PointingRecognizer) {
 fn the_parameter_of_a_motion_capture_window_is_recovered() {
     let (g, r) = recognizer();
     let place = r.world_from_person();
-    let w = r.params().window;
     let mut errors = Vec::new();
     for (i, uv) in [[0.25, 0.75], [0.7, 0.3], [0.5, 0.5], [0.9, 0.9]]
         .iter()
@@ -37,7 +37,7 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
             rec.marker_track("r_wrist").unwrap(),
         );
         let end = (rec.hold_s[0] * rec.rate_hz).round() as usize + 2;
-        let window: Vec<[f64; 6]> = (end + 1 - w..=end)
+        let window: Vec<[f64; 6]> = (end + 1 - r.history()..=end)
             .map(|t| {
                 let (a, b) = (place * e[t], place * wr[t]);
                 [a.x, a.y, a.z, b.x, b.y, b.z]
@@ -52,9 +52,10 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
 }
 
 #[test]
-fn detections_are_runs_above_the_threshold() {
+fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
     let (_, r) = recognizer();
-    let w = r.params().window as f64;
+    let p = *r.params();
+    let w = p.window as f64;
     let at = |ratio_per_frame: f64, u: f64| {
         Some(WindowScore {
             recognition: Recognition {
@@ -66,26 +67,55 @@ fn detections_are_runs_above_the_threshold() {
             idle_log_likelihood: -7.0,
         })
     };
-    let t = r.params().threshold;
-    // Frames: none, below, above ×3 (best in the middle), below, above (to the end).
-    let scores = vec![
-        None,
-        at(t - 1.0, 0.1),
+    let t = p.threshold;
+    assert_eq!((p.settle_frames, p.refractory_frames), (3, 60));
+    let mut scores = vec![None, at(t - 1.0, 0.1)];
+    // Frames 2–6: a run whose best is frame 3; three frames without a better one
+    // report it at frame 6.
+    scores.extend([
         at(t + 1.0, 0.2),
         at(t + 3.0, 0.3),
         at(t + 2.0, 0.4),
-        at(t - 5.0, 0.5),
-        at(t + 0.5, 0.6),
-    ];
+        at(t + 2.5, 0.4),
+        at(t + 1.0, 0.4),
+    ]);
+    // Frames 7–9: still above, then a new run at 12 inside the refractory time.
+    scores.extend([at(t + 9.0, 0.9), at(t - 1.0, 0.9), at(t - 1.0, 0.9)]);
+    scores.extend([at(t - 1.0, 0.9), at(t - 1.0, 0.9), at(t + 9.0, 0.9)]);
+    // Below until the refractory time (66) has passed; a short run at 70–71 ends at 72
+    // before it settles; one at 100 falls in the next refractory time (until 132), one
+    // at 140 is still open at the end.
+    scores.resize(70, at(t - 1.0, 0.5));
+    scores.extend([at(t + 1.0, 0.6), at(t + 2.0, 0.7), at(t - 1.0, 0.7)]);
+    scores.resize(100, at(t - 1.0, 0.5));
+    scores.push(at(t + 1.0, 0.8));
+    scores.resize(140, at(t - 1.0, 0.5));
+    scores.push(at(t + 1.0, 0.8));
     let d = r.detect(&scores);
-    assert_eq!(d.len(), 2);
+    assert_eq!(d.len(), 3, "{d:?}");
     assert_eq!(
-        (d[0].first_frame, d[0].last_frame, d[0].best_frame),
-        (2, 4, 3)
+        (d[0].first_frame, d[0].best_frame, d[0].report_frame),
+        (2, 3, 6)
     );
     assert!((d[0].table_uv[0] - 0.3).abs() < 1e-12);
     assert!((d[0].table_point - r.table_point(0.3, 0.5)).norm() < 1e-12);
-    assert_eq!((d[1].first_frame, d[1].last_frame), (6, 6));
+    assert_eq!(
+        (d[1].first_frame, d[1].best_frame, d[1].report_frame),
+        (70, 71, 72)
+    );
+    assert!((d[1].table_uv[0] - 0.7).abs() < 1e-12);
+    assert_eq!((d[2].first_frame, d[2].report_frame), (140, 140));
+    // Frame by frame, the same reports at the same frames.
+    let mut detector = Detector::default();
+    let online: Vec<(usize, Detection)> = scores
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| detector.push(&r, k, s.as_ref()).map(|d| (k, d)))
+        .collect();
+    assert!(detector.is_open());
+    assert_eq!(online.len(), 2);
+    assert_eq!((online[0].0, online[1].0), (6, 72));
+    assert_eq!(online[0].1, d[0]);
 }
 
 #[test]
@@ -106,6 +136,22 @@ fn bad_input_is_an_error() {
         },
         RecognizerParams {
             floor_sigma_m: 0.0,
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            lag: 0,
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            displacement_gain: f64::NAN,
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            durations: (3, 2),
+            ..RecognizerParams::default()
+        },
+        RecognizerParams {
+            threshold: f64::INFINITY,
             ..RecognizerParams::default()
         },
     ] {
@@ -166,4 +212,82 @@ fn pointing_outscores_idling_on_motion_capture_data() {
             .fold(f64::NEG_INFINITY, f64::max);
         assert!(peak > idle_max, "movement peak {peak} vs idle {idle_max}");
     }
+}
+
+/// The true elbow and wrist of every frame of `scene` (as a perfect tracker would give).
+fn perfect_tracking(g: &Generator, scene: &oac_demo::Scene) -> Vec<oac_demo::TrackedFrame> {
+    let m = g.model();
+    let (pe, pw) = (
+        m.point_index("r_elbow").unwrap(),
+        m.point_index("r_wrist").unwrap(),
+    );
+    let mut state = m.new_state();
+    scene
+        .configurations
+        .iter()
+        .map(|q| {
+            m.forward(q, &mut state).unwrap();
+            let (e, w) = (
+                m.point_position(&state, pe).unwrap(),
+                m.point_position(&state, pw).unwrap(),
+            );
+            oac_demo::TrackedFrame {
+                elbow: e,
+                wrist: w,
+                true_elbow: e,
+                true_wrist: w,
+            }
+        })
+        .collect()
+}
+
+/// Training on the frames of a training scene (here noise-free, as from a perfect
+/// tracker): every raster cell gets its movements, and a movement of another scene is
+/// detected once, near its true position.
+#[test]
+fn training_on_tracked_frames_of_the_training_scene() {
+    use oac_demo::{match_detections, PointingEvent, Scene};
+    let g = Generator::new(generator_params()).unwrap();
+    let sp = SceneParams::default();
+    let params = RecognizerParams {
+        train_repetitions: 2,
+        ..RecognizerParams::default()
+    };
+    let training = PointingRecognizer::training_scene(&g, &sp, &params, 3).unwrap();
+    assert_eq!(training.events.len(), 18);
+    // Every other round runs backwards through the raster.
+    assert_eq!(training.events[0].table_uv, training.events[17].table_uv);
+    let frames = perfect_tracking(&g, &training);
+    let r = PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &frames).unwrap();
+    // One frame short: an error, not a model.
+    assert!(matches!(
+        PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &frames[1..]),
+        Err(Error::InvalidParameter { .. })
+    ));
+    let events = [PointingEvent {
+        table_uv: [0.6, 0.4],
+        seed: 77,
+    }];
+    let scene = Scene::build(&g, &events, &sp, 78).unwrap();
+    let truth = perfect_tracking(&g, &scene);
+    let features: Vec<[f64; 6]> = truth
+        .iter()
+        .map(|f| {
+            let (e, w) = (f.elbow, f.wrist);
+            [e.x, e.y, e.z, w.x, w.y, w.z]
+        })
+        .collect();
+    let scores = r.scores(&features).unwrap();
+    assert!(scores[..r.params().warmup_frames]
+        .iter()
+        .all(Option::is_none));
+    assert!(matches!(
+        r.score_at(&features, features.len()),
+        Err(Error::InvalidParameter { .. })
+    ));
+    let o = match_detections(&scene, &r.detect(&scores), r.history());
+    assert_eq!(o.detected_rate(), 1.0, "{o:?}");
+    assert!(o.false_detections.is_empty());
+    let err = o.position_err_mean_m().unwrap();
+    assert!(err < 0.06, "position error {err} m");
 }

@@ -7,13 +7,7 @@ use oac_demo::{example_movement, grasp_point, Error, ReachLibrary, RobotParams};
 use rand::{RngExt, SeedableRng};
 
 fn grid(spacing: f64) -> Vec<[f64; 2]> {
-    let (nx, ny) = (
-        ((2.20 - 1.85) / spacing).round() as usize + 1,
-        ((0.55 + 0.25) / spacing).round() as usize + 1,
-    );
-    (0..nx)
-        .flat_map(|i| (0..ny).map(move |j| [1.85 + i as f64 * spacing, -0.25 + j as f64 * spacing]))
-        .collect()
+    oac_demo::goal_grid(spacing).unwrap()
 }
 
 #[test]

@@ -25,7 +25,8 @@ fn the_right_arm_is_tracked_from_the_images() {
     let mut setup = TrackerSetup::new(&params);
     setup.filter.particles = 1000;
     let mut seen = Vec::new();
-    let tracked = track_scene(&scene, g.model(), &setup, 3, |k, left, right, out| {
+    let tracked = track_scene(&scene, g.model(), &setup, 3, |k, left, right, out, arm| {
+        assert!(arm.wrist.coords.iter().all(|c| c.is_finite()));
         assert_eq!((left.width(), left.height()), (320, 240));
         assert_eq!(right.as_slice().len(), left.as_slice().len());
         assert_eq!(out.estimate.mean.len(), 14);
@@ -53,7 +54,7 @@ fn the_right_arm_is_tracked_from_the_images() {
     assert!(median(&wrist) < 0.08, "wrist median {} m", median(&wrist));
     assert!(median(&elbow) < 0.08, "elbow median {} m", median(&elbow));
     // An error from the callback stops the run and is returned.
-    let stopped = track_scene(&scene, g.model(), &setup, 3, |k, _, _, _| {
+    let stopped = track_scene(&scene, g.model(), &setup, 3, |k, _, _, _, _| {
         if k == 2 {
             Err(Error::Empty { what: "test" })
         } else {
