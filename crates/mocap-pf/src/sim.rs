@@ -387,6 +387,9 @@ impl Simulator {
             .enumerate()
             .for_each(|(y, row)| {
                 let mut rng = item_rng(seed ^ 0x5EED, (frame * 2 + view) * h as u64 + y as u64);
+                // The last wall tile's colour: neighbouring pixels mostly share a tile,
+                // and each tile's colour costs a generator's set-up.
+                let mut tile: Option<((i64, i64), [f64; 3])> = None;
                 for (x, px) in row.chunks_exact_mut(3).enumerate() {
                     let i = y * w + x;
                     let material = match labels.get(i).copied() {
@@ -404,9 +407,17 @@ impl Simulator {
                         Some(Material::Shirt) => self.appearance.shirt,
                         Some(Material::Skin) => self.appearance.skin,
                         Some(Material::Solid(c)) => c,
-                        Some(Material::Wall) => points
-                            .get(i)
-                            .map_or([128.0; 3], |p| wall_colour(self.wall_seed, p)),
+                        Some(Material::Wall) => points.get(i).map_or([128.0; 3], |p| {
+                            let t = wall_tile(p);
+                            match tile {
+                                Some((last, c)) if last == t => c,
+                                _ => {
+                                    let c = tile_colour(self.wall_seed, t);
+                                    tile = Some((t, c));
+                                    c
+                                }
+                            }
+                        }),
                         None => [128.0; 3],
                     };
                     let shading = normals.get(i).map_or(1.0, |n| {
@@ -452,10 +463,14 @@ fn room_colour<R: Rng + ?Sized>(rng: &mut R) -> [f64; 3] {
     c.map(|v| (v * s).clamp(0.0, 255.0))
 }
 
-/// The back wall's colour at a world point: tiles of [`TILE_M`] with colours from the
-/// room palette, chosen by a hash of the tile and the wall's seed.
-fn wall_colour(seed: u64, p: &Point3<f64>) -> [f64; 3] {
-    let (ty, tz) = ((p.y / TILE_M).floor() as i64, (p.z / TILE_M).floor() as i64);
+/// The back wall's tile (of [`TILE_M`]) at a world point.
+fn wall_tile(p: &Point3<f64>) -> (i64, i64) {
+    ((p.y / TILE_M).floor() as i64, (p.z / TILE_M).floor() as i64)
+}
+
+/// The back wall's colour in tile `(ty, tz)` ([`wall_tile`]): a colour of the room
+/// palette chosen by a hash of the tile and the wall's seed.
+fn tile_colour(seed: u64, (ty, tz): (i64, i64)) -> [f64; 3] {
     let h = oac_core::rng::item_seed(seed, (ty.wrapping_mul(1_000_003) ^ tz) as u64);
     let mut rng = item_rng(h, 0);
     room_colour(&mut rng)
