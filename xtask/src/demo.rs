@@ -75,7 +75,6 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
 
     let outcome = &run.outcome;
     let mut rows = Vec::new();
-    let mut reach_errors = Vec::new();
     for (i, e) in outcome.events.iter().enumerate() {
         let t = e.truth.table_point;
         let mut row = vec![
@@ -86,9 +85,6 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         match e.detection.map(|k| (k, &run.detections[k])) {
             Some((k, d)) => {
                 let m = run.moves.iter().find(|m| m.detection == k);
-                if let Some(m) = m {
-                    reach_errors.push(m.reach.error_m);
-                }
                 row.extend([
                     format!("({:.3}, {:.3})", d.table_point.x, d.table_point.y),
                     format!("{:.1}", 100.0 * e.position_err_m.unwrap_or(f64::NAN)),
@@ -188,10 +184,15 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
             true,
         ),
     );
-    let reach_mean = reach_errors.iter().sum::<f64>() / reach_errors.len().max(1) as f64;
     metrics.insert(
         "robot_reach_err_mean_cm".into(),
-        metric(100.0 * reach_mean, "cm", Better::Lower, 0.2, true),
+        metric(
+            100.0 * run.robot_reach_err_mean_m().unwrap_or(f64::NAN),
+            "cm",
+            Better::Lower,
+            0.2,
+            true,
+        ),
     );
     metrics.insert(
         "tracked_wrist_err_median_cm".into(),

@@ -247,6 +247,8 @@ impl DemoRun {
 pub struct DemoConfig {
     /// The scenes.
     pub scene: SceneParams,
+    /// The cameras, the room and the tracker.
+    pub tracker: TrackerSetup,
     /// The recogniser.
     pub recognizer: RecognizerParams,
     /// The robot.
@@ -260,11 +262,13 @@ pub struct DemoConfig {
 }
 
 impl Default for DemoConfig {
-    /// The modules' defaults; example goals every 5 cm (136 examples), 8 interior
+    /// The modules' defaults (the tracker's for the default scene); example goals every 5 cm (136 examples), 8 interior
     /// knots; training seed 5 (the recogniser's settings were chosen on scenes 11–15).
     fn default() -> Self {
+        let scene = SceneParams::default();
         Self {
-            scene: SceneParams::default(),
+            scene,
+            tracker: TrackerSetup::new(&scene),
             recognizer: RecognizerParams::default(),
             robot: RobotParams::default(),
             reach_spacing_m: 0.05,
@@ -312,7 +316,7 @@ impl Demo {
     /// As the parts'.
     pub fn train(config: &DemoConfig) -> Result<Self> {
         let generator = Generator::new(generator_params())?;
-        let setup = TrackerSetup::new(&config.scene);
+        let setup = config.tracker.clone();
         let recognizer = PointingRecognizer::train_tracked(
             &generator,
             &config.scene,
