@@ -372,7 +372,8 @@ impl PointingRecognizer {
     /// 14-DOF model locks) are then part of the models.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] unless there is one tracked frame per scene frame;
+    /// [`Error::InvalidParameter`] unless there is one tracked frame per scene frame,
+    /// all finite;
     /// [`Error::Empty`] for a raster cell without movements; as
     /// [`PointingRecognizer::train`].
     pub fn train_on_tracked(
@@ -394,6 +395,7 @@ impl PointingRecognizer {
             .iter()
             .map(|f| features(&f.elbow, &f.wrist))
             .collect();
+        check_finite(&features)?;
         let n = params.raster;
         let mut groups: Vec<Vec<Vec<Features>>> = vec![Vec::new(); n * n];
         for e in &training.events {
@@ -504,7 +506,8 @@ impl PointingRecognizer {
     /// under the idle model.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] for a window of another length; recognition errors.
+    /// [`Error::InvalidParameter`] for a window of another length or a non-finite
+    /// coordinate; recognition errors.
     pub fn recognise(&self, window: &[Features]) -> Result<WindowScore> {
         if window.len() != self.history() {
             return Err(Error::InvalidParameter {
@@ -513,6 +516,7 @@ impl PointingRecognizer {
                 reason: "must equal RecognizerParams::window + RecognizerParams::lag",
             });
         }
+        check_finite(window)?;
         let seq = sequence(window, &self.params);
         let recognition = self.grid.recognise(&seq, &self.recog)?;
         let idle_log_likelihood = self
@@ -705,6 +709,18 @@ fn idle_runs<'a>(scene: &Scene, positions: &'a [Features], from: usize) -> Vec<&
         }
     }
     runs
+}
+
+/// [`Error::InvalidParameter`] naming the first non-finite coordinate.
+fn check_finite(frames: &[Features]) -> Result<()> {
+    match frames.iter().flatten().find(|v| !v.is_finite()) {
+        Some(&value) => Err(Error::InvalidParameter {
+            name: "tracked elbow/wrist coordinate",
+            value,
+            reason: "must be finite",
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The features of one frame.

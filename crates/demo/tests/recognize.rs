@@ -125,6 +125,12 @@ fn bad_input_is_an_error() {
         r.recognise(&[[0.0; 6]; 3]),
         Err(Error::InvalidParameter { .. })
     ));
+    let mut window = vec![[0.5; 6]; r.history()];
+    window[3][4] = f64::NAN;
+    assert!(matches!(
+        r.recognise(&window),
+        Err(Error::InvalidParameter { value, .. }) if value.is_nan()
+    ));
     for params in [
         RecognizerParams {
             window: 3,
@@ -259,9 +265,15 @@ fn training_on_tracked_frames_of_the_training_scene() {
     assert_eq!(training.events[0].table_uv, training.events[17].table_uv);
     let frames = perfect_tracking(&g, &training);
     let r = PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &frames).unwrap();
-    // One frame short: an error, not a model.
+    // One frame short, or a lost coordinate: an error, not a model.
     assert!(matches!(
         PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &frames[1..]),
+        Err(Error::InvalidParameter { .. })
+    ));
+    let mut lost = frames.clone();
+    lost[200].wrist.y = f64::INFINITY;
+    assert!(matches!(
+        PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &lost),
         Err(Error::InvalidParameter { .. })
     ));
     let events = [PointingEvent {
