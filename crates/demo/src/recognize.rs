@@ -41,7 +41,7 @@ use nalgebra::{Isometry3, Point3};
 use oac_core::rng::item_seed;
 use phmm::dataset::{Action, Generator};
 use phmm::recognize::{ExemplarGrid, RecogParams, Recognition};
-use phmm::{train_synchronized, BaumWelch, CovarianceKind, Hmm, SyncParams};
+use phmm::{train_exemplar_grid, CovarianceKind, Hmm};
 use serde::{Deserialize, Serialize};
 
 /// Settings of [`PointingRecognizer`].
@@ -430,30 +430,17 @@ impl PointingRecognizer {
             .iter()
             .map(|g| g.iter().map(Vec::as_slice).collect())
             .collect();
-        let all: Vec<&[f64]> = refs.iter().flatten().copied().collect();
         let floor = params.floor_sigma_m * params.floor_sigma_m;
-        let (d_min, d_max) = params.durations;
-        let init = Hmm::left_right_with_durations_from_segments(
-            &all,
+        let raster = params.raster_coords();
+        let grid = train_exemplar_grid(
+            &refs,
+            raster.clone(),
+            raster,
             DIM,
             params.states,
-            d_min,
-            d_max,
-            CovarianceKind::Diagonal,
+            params.durations,
             floor,
         )?;
-        let sync = SyncParams {
-            global: BaumWelch {
-                max_iterations: 30,
-                covariance: CovarianceKind::Diagonal,
-                variance_floor: floor,
-                ..BaumWelch::default()
-            },
-            extra_iterations: 0,
-        };
-        let s = train_synchronized(init, &refs, &sync)?;
-        let raster = params.raster_coords();
-        let grid = ExemplarGrid::new(raster.clone(), raster, s.exemplars)?;
         let idle_flat: Vec<f64> = idle.iter().flat_map(|run| sequence(run, params)).collect();
         if idle_flat.is_empty() {
             return Err(Error::Empty {

@@ -25,7 +25,7 @@ use crate::dataset::{raster, resample, Action, Generator, GeneratorParams, Recor
 use crate::error::{Error, Result};
 use crate::hmm::{BaumWelch, CovarianceKind, Hmm};
 use crate::recognize::{classify, ExemplarGrid, RecogParams};
-use crate::sync::{train_synchronized, SyncParams};
+use crate::sync::train_exemplar_grid;
 use crate::synthesis::synthesize;
 use crate::wilson::{LinearPhmm, WilsonParams, WilsonRecogniseParams};
 use oac_core::{Dtw, StepPattern, Trajectory};
@@ -156,34 +156,22 @@ fn train_grid(recs: &[&Recording], n: usize, uvs: &[[f64; 2]], floor: f64) -> Re
     for (k, s) in &seqs {
         groups[*k].push(s.as_slice());
     }
-    let all: Vec<&[f64]> = groups.iter().flatten().copied().collect();
     let dim = seqs
         .first()
         .map(|(_, s)| s.len() / SAMPLES)
         .ok_or(Error::Empty {
             what: "training recordings",
         })?;
-    let init = Hmm::left_right_with_durations_from_segments(
-        &all,
+    let coords: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+    train_exemplar_grid(
+        &groups,
+        coords.clone(),
+        coords,
         dim,
         STATES,
-        DURATIONS.0,
-        DURATIONS.1,
-        CovarianceKind::Diagonal,
+        DURATIONS,
         floor,
-    )?;
-    let params = SyncParams {
-        global: BaumWelch {
-            max_iterations: 30,
-            covariance: CovarianceKind::Diagonal,
-            variance_floor: floor,
-            ..BaumWelch::default()
-        },
-        extra_iterations: 0,
-    };
-    let s = train_synchronized(init, &groups, &params)?;
-    let coords: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
-    ExemplarGrid::new(coords.clone(), coords, s.exemplars)
+    )
 }
 
 /// Trains Wilson & Bobick's linear PHMM on the raster recordings with known

@@ -17,5 +17,5 @@ pub use hmm::{
     ViterbiPath, Workspace,
 };
 pub use interp::interpolate;
-pub use sync::{train_synchronized, SyncParams, Synchronized};
+pub use sync::{train_exemplar_grid, train_synchronized, SyncParams, Synchronized};
 pub use synthesis::synthesize;

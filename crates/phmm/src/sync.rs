@@ -9,7 +9,8 @@
 //! alone ([`SyncParams::extra_iterations`] = 0).
 
 use crate::error::{Error, Result};
-use crate::hmm::{BaumWelch, Hmm};
+use crate::hmm::{BaumWelch, CovarianceKind, Hmm};
+use crate::recognize::ExemplarGrid;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the synchronised training (default: default Baum-Welch, no extra
@@ -64,4 +65,47 @@ pub fn train_synchronized(
         exemplars.push(model);
     }
     Ok(Synchronized { global, exemplars })
+}
+
+/// The exemplar grid of `groups` with left-right duration HMMs and diagonal Gaussians:
+/// the initial model from equal segments of every sequence
+/// ([`Hmm::left_right_with_durations_from_segments`], `states` states staying
+/// `durations = (min, max)` samples), 30 Baum-Welch iterations of the global model,
+/// then the synchronised exemplars ([`train_synchronized`], no extra iterations);
+/// variances floored at `variance_floor`. `groups[iv * us.len() + iu]` holds the
+/// sequences (row-major `T × dim`) of the grid position `(us[iu], vs[iv])`.
+///
+/// # Errors
+/// As [`Hmm::left_right_with_durations_from_segments`], [`train_synchronized`] and
+/// [`ExemplarGrid::new`] (e.g. an empty group, a grid of another size).
+pub fn train_exemplar_grid(
+    groups: &[Vec<&[f64]>],
+    us: Vec<f64>,
+    vs: Vec<f64>,
+    dim: usize,
+    states: usize,
+    durations: (usize, usize),
+    variance_floor: f64,
+) -> Result<ExemplarGrid> {
+    let all: Vec<&[f64]> = groups.iter().flatten().copied().collect();
+    let init = Hmm::left_right_with_durations_from_segments(
+        &all,
+        dim,
+        states,
+        durations.0,
+        durations.1,
+        CovarianceKind::Diagonal,
+        variance_floor,
+    )?;
+    let params = SyncParams {
+        global: BaumWelch {
+            max_iterations: 30,
+            covariance: CovarianceKind::Diagonal,
+            variance_floor,
+            ..BaumWelch::default()
+        },
+        extra_iterations: 0,
+    };
+    let s = train_synchronized(init, groups, &params)?;
+    ExemplarGrid::new(us, vs, s.exemplars)
 }
