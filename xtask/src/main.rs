@@ -13,7 +13,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use xtask::{gen, registry, report};
 
 #[derive(Parser)]
@@ -77,6 +77,31 @@ fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
+/// Runs `papers`' evaluations into `docs/results/` (with `check`, against the committed
+/// baselines: an error if a metric regressed).
+fn run(
+    root: &Path,
+    papers: &[&registry::Paper],
+    quick: bool,
+    check: bool,
+    seed: u64,
+) -> Result<()> {
+    let ctx = registry::EvalContext {
+        root: root.to_path_buf(),
+        quick,
+        seed,
+        git_commit: report::git_commit(root),
+    };
+    let outcome = report::run_evals(papers, &ctx, &root.join("docs").join("results"), check)?;
+    if outcome.regressions > 0 {
+        bail!(
+            "{} metric(s) worse than the committed baseline (see above)",
+            outcome.regressions
+        );
+    }
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     let root = workspace_root();
@@ -91,42 +116,10 @@ fn main() -> Result<()> {
             quick,
             check,
             seed,
-        } => {
-            let selected = registry::select_papers(&paper)?;
-            let results = root.join("docs").join("results");
-            let ctx = registry::EvalContext {
-                root: root.clone(),
-                quick,
-                seed,
-                git_commit: report::git_commit(&root),
-            };
-            let outcome =
-                report::run_evals(&selected, &ctx, &results, check).context("evaluation failed")?;
-            if outcome.regressions > 0 {
-                bail!(
-                    "{} metric(s) worse than the committed baseline (see above)",
-                    outcome.regressions
-                );
-            }
-            Ok(())
-        }
+        } => run(&root, &registry::select_papers(&paper)?, quick, check, seed)
+            .context("evaluation failed"),
         Command::Demo { quick, check, seed } => {
-            let results = root.join("docs").join("results");
-            let ctx = registry::EvalContext {
-                root: root.clone(),
-                quick,
-                seed,
-                git_commit: report::git_commit(&root),
-            };
-            let outcome = report::run_evals(&[&registry::DEMO], &ctx, &results, check)
-                .context("demo failed")?;
-            if outcome.regressions > 0 {
-                bail!(
-                    "{} metric(s) worse than the committed baseline (see above)",
-                    outcome.regressions
-                );
-            }
-            Ok(())
+            run(&root, &[&registry::DEMO], quick, check, seed).context("demo failed")
         }
         Command::List => {
             registry::print_list();
