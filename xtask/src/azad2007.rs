@@ -59,7 +59,7 @@ fn metric(value: f64, paper: Option<f64>, unit: &str, better: Better, tol: f64) 
 }
 
 /// An error (cm or deg), lower is better, tolerance max(25 %, 1 unit).
-fn error_metric(value: f64, unit: &str) -> Metric {
+pub fn error_metric(value: f64, unit: &str) -> Metric {
     metric(
         value,
         None,
@@ -70,7 +70,7 @@ fn error_metric(value: f64, unit: &str) -> Metric {
 }
 
 /// A frame count, lower is better, tolerance max(25 %, 3 frames).
-fn frames_metric(value: usize) -> Metric {
+pub fn frames_metric(value: usize) -> Metric {
     let v = value as f64;
     metric(
         v,
@@ -94,7 +94,7 @@ fn timing(value: f64, paper: Option<f64>, unit: &str, better: Better) -> Metric 
 
 /// `value` if finite, else an error naming it (JSON has no NaN; a NaN metric would
 /// make the baseline unreadable).
-fn finite(value: f64, what: &str) -> Result<f64> {
+pub fn finite(value: f64, what: &str) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -103,7 +103,7 @@ fn finite(value: f64, what: &str) -> Result<f64> {
 }
 
 /// The median of `values` with the convention of `mocap_pf::eval::summary`; NaN for none.
-fn median_of(values: &mut [f64]) -> f64 {
+pub fn median_of(values: &mut [f64]) -> f64 {
     summary(values).1
 }
 
@@ -174,7 +174,7 @@ fn fastest(a: &Timings, b: &Timings) -> Timings {
 }
 
 /// `count` frames evenly spaced over `first..=last`.
-fn spread(first: usize, last: usize, count: usize) -> Vec<usize> {
+pub fn spread(first: usize, last: usize, count: usize) -> Vec<usize> {
     if count <= 1 || last <= first {
         return vec![first; count.min(1)];
     }
@@ -891,36 +891,4 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         heatmaps: vec![],
         images,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn frames_are_spread_evenly_and_within_range() {
-        assert_eq!(spread(0, 15, 6), vec![0, 3, 6, 9, 12, 15]);
-        assert_eq!(spread(10, 39, 2), vec![10, 39]);
-        assert_eq!(spread(5, 5, 4), vec![5]);
-        assert_eq!(spread(0, 2, 6), vec![0, 1, 2]);
-        assert!(spread(3, 9, 0).is_empty());
-    }
-
-    #[test]
-    fn the_median_follows_the_library_convention() {
-        let mut v = vec![4.0, 1.0, 3.0, 2.0];
-        // round(3 · 0.5) = 2 → the third smallest.
-        assert_eq!(median_of(&mut v), 3.0);
-        assert!(median_of(&mut []).is_nan());
-    }
-
-    #[test]
-    fn tolerances_are_generous_but_finite() {
-        assert_eq!(error_metric(2.0, "cm").tol, 1.0);
-        assert_eq!(error_metric(20.0, "cm").tol, 5.0);
-        assert_eq!(frames_metric(0).tol, 3.0);
-        assert_eq!(frames_metric(40).tol, 10.0);
-        assert_eq!(error_metric(13.4324, "cm").tol, 3.4);
-        assert!(finite(f64::NAN, "x").is_err());
-    }
 }

@@ -260,10 +260,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
 }
 
 /// MCAP schema name of the per-frame stereo contour messages.
-const CONTOURS_SCHEMA_NAME: &str = "contour_dtw.StereoContours";
+pub const CONTOURS_SCHEMA_NAME: &str = "contour_dtw.StereoContours";
 
 /// JSON Schema of [`ContoursMessage`] (the `t` field is added by the writer).
-const CONTOURS_SCHEMA: &str = r##"{
+pub const CONTOURS_SCHEMA: &str = r##"{
   "$schema": "https://json-schema.org/draft/2020-12/schema",
   "title": "contour_dtw.StereoContours",
   "description": "The hand's outer contour in both views of one stereo frame, every border pixel with its ground-truth world point (m) and hand link",
@@ -290,10 +290,10 @@ const CONTOURS_SCHEMA: &str = r##"{
 }"##;
 
 /// MCAP schema name of the per-frame object poses.
-const OBJECTS_SCHEMA_NAME: &str = "contour_dtw.SceneObjects";
+pub const OBJECTS_SCHEMA_NAME: &str = "contour_dtw.SceneObjects";
 
 /// JSON Schema of [`ObjectsMessage`].
-const OBJECTS_SCHEMA: &str = r##"{
+pub const OBJECTS_SCHEMA: &str = r##"{
   "$schema": "https://json-schema.org/draft/2020-12/schema",
   "title": "contour_dtw.SceneObjects",
   "description": "The objects of one frame: shape, sizes (m) and world pose (translation m, unit quaternion x y z w)",
@@ -319,10 +319,13 @@ const OBJECTS_SCHEMA: &str = r##"{
 
 /// One view of [`ContoursMessage`].
 #[derive(serde::Serialize, serde::Deserialize)]
-struct ViewMessage {
-    points: Vec<[f64; 2]>,
-    world: Vec<[f64; 3]>,
-    link: Vec<usize>,
+pub struct ViewMessage {
+    /// Contour pixels `[x, y]` in this view (pixel (0,0) is the top-left pixel's centre).
+    pub points: Vec<[f64; 2]>,
+    /// The true world point (m) of each contour pixel.
+    pub world: Vec<[f64; 3]>,
+    /// The index of the hand model's link each contour pixel belongs to.
+    pub link: Vec<usize>,
 }
 
 impl ViewMessage {
@@ -337,26 +340,35 @@ impl ViewMessage {
 
 /// One frame of `/<sequence>/contours`.
 #[derive(serde::Serialize, serde::Deserialize)]
-struct ContoursMessage {
-    frame: usize,
-    left: ViewMessage,
-    right: ViewMessage,
-    hand_pixels: [usize; 2],
+pub struct ContoursMessage {
+    /// The frame's index in its sequence.
+    pub frame: usize,
+    /// The left camera's contour.
+    pub left: ViewMessage,
+    /// The right camera's contour.
+    pub right: ViewMessage,
+    /// The number of hand pixels in the left and right image.
+    pub hand_pixels: [usize; 2],
 }
 
 /// One object of [`ObjectsMessage`].
 #[derive(serde::Serialize, serde::Deserialize)]
-struct ObjectMessage {
-    shape: String,
-    size: Vec<f64>,
-    translation: [f64; 3],
-    rotation_xyzw: [f64; 4],
+pub struct ObjectMessage {
+    /// `box`, `cylinder`, `capsule` or `sphere`.
+    pub shape: String,
+    /// The shape's size (m): box edges `[x, y, z]`, `[radius, length]` or `[radius]`.
+    pub size: Vec<f64>,
+    /// The object's position in the world (m).
+    pub translation: [f64; 3],
+    /// The object's orientation in the world as a unit quaternion `[x, y, z, w]`.
+    pub rotation_xyzw: [f64; 4],
 }
 
 /// One frame of `/<sequence>/objects`.
 #[derive(serde::Serialize, serde::Deserialize)]
-struct ObjectsMessage {
-    objects: Vec<ObjectMessage>,
+pub struct ObjectsMessage {
+    /// The scene's objects.
+    pub objects: Vec<ObjectMessage>,
 }
 
 fn object_message(o: &contour_dtw::render::SceneObject) -> ObjectMessage {
@@ -508,78 +520,4 @@ pub fn generate_hand_contours(dir: &std::path::Path, _seed: u64) -> Result<serde
         "seeds": SequenceKind::ALL.iter().enumerate().map(|(k, s)| (s.name(), SEED + k as u64)).collect::<BTreeMap<_, _>>(),
         "docs": "docs/romero2008-hand-sequences.md",
     }))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use contour_dtw::sim::{Generator, GeneratorParams, SequenceKind};
-    use oac_core::McapReader;
-
-    #[test]
-    fn the_hand_contour_dataset_reads_back_as_generated() {
-        let dir = tempfile::tempdir().unwrap();
-        let params = generate_hand_contours(dir.path(), 0).unwrap();
-        assert_eq!(params["seeds"]["pushing"], contour_dtw::eval::SEED + 1);
-        // The schemas are JSON objects (viewers need them to parse).
-        for schema in [CONTOURS_SCHEMA, OBJECTS_SCHEMA] {
-            assert!(serde_json::from_str::<serde_json::Value>(schema)
-                .unwrap()
-                .is_object());
-        }
-        let r = McapReader::open(dir.path().join("hand_contours.mcap")).unwrap();
-        assert_eq!(r.topics().len(), 4 * SequenceKind::ALL.len());
-        let mut generator = Generator::new(GeneratorParams::default()).unwrap();
-        let kind = SequenceKind::Pushing;
-        let seq = generator
-            .sequence(kind, contour_dtw::eval::SEED + 1)
-            .unwrap();
-        let contours: Vec<(f64, ContoursMessage)> = r
-            .read_messages("/pushing/contours", CONTOURS_SCHEMA_NAME)
-            .unwrap();
-        assert_eq!(contours.len(), seq.frames.len());
-        for ((t, m), f) in contours.iter().zip(&seq.frames) {
-            assert_eq!(
-                (*t, m.frame, m.hand_pixels),
-                (f.time_s, f.index, f.hand_pixels)
-            );
-            for (v, c) in [(&m.left, &f.left), (&m.right, &f.right)] {
-                assert_eq!(v.points.len(), c.points.len());
-                assert!(v
-                    .points
-                    .iter()
-                    .zip(&c.points)
-                    .all(|(a, b)| *a == [b.x, b.y]));
-                assert!(v
-                    .world
-                    .iter()
-                    .zip(&c.world)
-                    .all(|(a, b)| *a == [b.x, b.y, b.z]));
-                assert_eq!(v.link, c.link);
-            }
-        }
-        let q = r.read_trajectory("/pushing/joint_states").unwrap();
-        assert_eq!(q.dim(), generator.model(kind).dof());
-        assert_eq!(q.sample(10).unwrap(), &seq.frames[10].hand_state_q[..]);
-        let tips = r.read_markers("/pushing/fingertips").unwrap();
-        assert_eq!(tips.frame(0).unwrap()[2], Some(seq.frames[0].tips_world[2]));
-        let objects: Vec<(f64, ObjectsMessage)> = r
-            .read_messages("/pushing/objects", OBJECTS_SCHEMA_NAME)
-            .unwrap();
-        // Frame 0's objects: the sleeve (a cylinder) and the box, in the frame's order.
-        let (written, truth) = (&objects[0].1.objects, &seq.frames[0].objects);
-        assert_eq!(written.len(), truth.len());
-        assert!(written
-            .iter()
-            .any(|o| o.shape == "box" && o.size.len() == 3));
-        for (o, t) in written.iter().zip(truth) {
-            let p = t.world_from_object().translation;
-            assert_eq!(o.translation, [p.x, p.y, p.z]);
-        }
-        let index: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.path().join("index.json")).unwrap())
-                .unwrap();
-        assert_eq!(index["sequences"][1]["frames"], seq.frames.len());
-        assert!(index["rig"].is_object());
-    }
 }
