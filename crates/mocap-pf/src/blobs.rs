@@ -496,8 +496,10 @@ pub struct TrackerParams {
     /// areas summing to at most this fraction of the largest track's area (a head
     /// touching a small skin-coloured patch of the background), the largest track is
     /// measured instead of merged, from the blob's moments minus the others' (their
-    /// areas at their predicted centroids). Default 0.25 (a hand in front of the face,
-    /// 0.3–0.5 of the head's area, stays a merge); 0 turns it off.
+    /// areas at their predicted centroids). The largest track's area counts as at
+    /// least what the blob leaves of the others (a track that grew while merged; see
+    /// [`BlobTracker`]). Default 0.25 (a hand in front of the face, 0.3–0.5
+    /// of the head's area, stays a merge); 0 turns it off.
     pub merge_dominance: f64,
     /// Only a track with at least this many own measurements can join another track's
     /// detection as a merge (default 3): a track born of one noisy detection that coasts
@@ -665,7 +667,12 @@ impl Track {
 ///    `(A c − Σ a_k x̂_k) / (A − Σ a_k)` and area `A − Σ a_k` from the blob's area `A` and
 ///    centroid `c` and the others' areas `a_k` and predictions `x̂_k`; the blob as it is
 ///    when it exceeds the track's own last area by less than half of `Σ a_k` (the
-///    others are hidden behind it, not in it).
+///    others are hidden behind it, not in it). Its own area counts as at least
+///    `A − Σ a_k`: a track that grew while merged (a hand coming over a small still
+///    patch and turning to show more skin) dominates once the blob leaves more than
+///    `Σ a_k / merge_dominance` to it, and is then measured from the blob as it is (it
+///    hides the patch); judged by its last own area it would stay merged for good,
+///    since the blob keeps exceeding that area by the sticky-merge margin.
 /// 4. **Update** measured tracks: position = the detection's centroid, velocity
 ///    smoothed with `velocity_smoothing` (see [`TrackerParams`]), area and size from
 ///    the detection.
@@ -847,10 +854,16 @@ impl BlobTracker {
             }
             let (a, rest) = (b.area as f64, b.area as f64 - others_area);
             let top_area = self.tracks[top].area;
-            if others_area > 0.0 && others_area <= p.merge_dominance * top_area && rest > 0.5 * a {
+            // The top track is at least what the blob leaves of the others: a hand that
+            // grows while it is merged (coming towards the cameras over a small patch
+            // of the background, which it then hides) is not judged by its area before
+            // the merge, and is measured from the whole blob.
+            let grew = others_area > p.merge_dominance * top_area;
+            let grown = top_area.max(rest);
+            if others_area > 0.0 && others_area <= p.merge_dominance * grown && rest > 0.5 * a {
                 // Subtract the others only if the blob is large enough to hold them (a
                 // partner that went behind the top one is not in the blob).
-                let detection = if a - top_area >= 0.5 * others_area {
+                let detection = if !grew && a - top_area >= 0.5 * others_area {
                     (
                         Point2::from((b.centroid.coords * a - others_moment) / rest),
                         rest,

@@ -25,10 +25,11 @@ use std::time::Instant;
 pub struct FrameOutput {
     /// The filter's estimate.
     pub estimate: Estimate,
-    /// The blob stage's triangulated head, left hand and right hand (`None`: not
+    /// The blob stage's triangulated left hand, right hand and head (`None`: not
     /// observed this frame).
     pub blobs: [Option<Point3<f64>>; 3],
-    /// Head, left hand and right hand of the estimate ([`UpperBody::entities`]).
+    /// Left hand, right hand and head of the estimate ([`UpperBody::entities`],
+    /// [`crate::model::ENTITY_POINTS`]).
     pub entities: [Point3<f64>; 3],
     /// Wall time of the blob stage (s).
     pub blobs_s: f64,
@@ -77,6 +78,12 @@ impl FrameStep {
     /// The filter.
     pub fn filter(&self) -> &ParticleFilter {
         &self.filter
+    }
+
+    /// The blob stage (its tracks, stereo pairs and the parts' identities), e.g. to
+    /// inspect why a part is not observed.
+    pub fn blobs(&self) -> &StereoBlobTracker {
+        &self.blobs
     }
 
     /// One frame from the image pipeline's outputs of both views (`size`: the images'
@@ -189,6 +196,11 @@ impl OnlineTracker {
     /// The filter.
     pub fn filter(&self) -> &ParticleFilter {
         self.step.filter()
+    }
+
+    /// The blob stage ([`FrameStep::blobs`]).
+    pub fn blobs(&self) -> &StereoBlobTracker {
+        self.step.blobs()
     }
 
     /// Tracks one frame given the left and right images.

@@ -1649,6 +1649,67 @@ fn a_large_track_dominating_a_merge_is_measured_without_the_small_one() {
     }
 }
 
+/// A hand that grows over a small still patch is measured again (the scene-15 case of
+/// the oac-demo pointing scenes: the right hand comes over a skin-coloured patch of the
+/// background, then turns and shows more skin). A disc H of r = 5 px moves right at 2
+/// px/frame along y = 60 from x = 40 and stops at x = 80, on a still disc S at (80, 60)
+/// tracked from frame 0 whose area is just over a quarter of H's: the merge is no
+/// dominated one, both tracks are merged. From frame 25 H grows by 0.25 px/frame to r
+/// = 9 px and hides S: once the blob minus S is more than four times S
+/// (`merge_dominance` 0.25 of H's grown area), H is measured again, from the whole
+/// blob (its pixels are exactly H's disc, so its centroid is H's centre) — where with
+/// the area H had before the merge the merge would stay forever (the blob keeps
+/// exceeding (1 + 0.35) times it, the sticky-merge test).
+#[test]
+fn a_hand_growing_over_a_small_patch_is_measured_again() {
+    let h_x = |t: usize| (40.0 + 2.0 * t as f64).min(80.0);
+    let h_r = |t: usize| (5.0 + 0.25 * t.saturating_sub(25) as f64).min(9.0);
+    let s_r = 2.9;
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(TrackerParams::default()).unwrap();
+    let mut states = Vec::new();
+    for t in 0..50 {
+        let blobs = blobs_of(&mut ex, &[(h_x(t), 60.0, h_r(t)), (80.0, 60.0, s_r)]);
+        tr.update(&blobs).unwrap();
+        assert_eq!(tr.tracks().len(), 2, "frame {t}");
+        let (h, s) = (&tr.tracks()[0], &tr.tracks()[1]);
+        if t == 5 {
+            let ratio = s.area / h.area;
+            assert!(ratio > 0.25 && ratio < 0.35, "S/H areas {ratio}");
+        }
+        states.push((
+            blobs.len(),
+            h.state,
+            (h.position - Point2::new(h_x(t), 60.0)).norm(),
+            s.state,
+        ));
+    }
+    let first_merged = states.iter().position(|o| o.0 == 1).unwrap();
+    assert!(first_merged < 20, "merged from frame {first_merged}");
+    // An ordinary merge while H keeps its size...
+    for (t, o) in states.iter().enumerate().take(25).skip(first_merged) {
+        assert_eq!(
+            (o.1, o.3),
+            (TrackState::Merged, TrackState::Merged),
+            "frame {t}"
+        );
+    }
+    // ...and H measured again once it has grown, exactly at its centre.
+    let back = states
+        .iter()
+        .position(|o| o.1 == TrackState::Measured && o.0 == 1)
+        .unwrap();
+    assert!((25..40).contains(&back), "measured again at frame {back}");
+    for (t, o) in states.iter().enumerate().skip(back) {
+        assert_eq!(
+            (o.1, o.3),
+            (TrackState::Measured, TrackState::Merged),
+            "frame {t}"
+        );
+        assert!(o.2 < 1e-9, "frame {t}: H {} px off", o.2);
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // Expected positions (the filter's feedback)
 // ---------------------------------------------------------------------------------------
