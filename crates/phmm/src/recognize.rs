@@ -17,7 +17,11 @@
 //! (paper 02 §5.3: the likelihood peak can be very sharp) by `inflation^(1 - l/L)`,
 //! `l = 0..L`, a few iterations each; the last level climbs the true likelihood to
 //! convergence (the outer stage of a grid with more cells only to 100× the tolerance:
-//! it just picks the cell). Models that an [`AffineFamily`] cannot represent (full covariances)
+//! it just picks the cell). When the cell's climb ends beyond the cell (in its `ε`
+//! margin, still inside the grid), the estimate lies in a neighbouring cell, whose own
+//! bilinear model is the one [`ExemplarGrid::model_at`] gives there: the climb moves to
+//! that cell, and keeps the move while the likelihood grows (at most once per cell).
+//! Models that an [`AffineFamily`] cannot represent (full covariances)
 //! are interpolated explicitly and climbed on central-difference gradients. The
 //! movement type is the grid (class) with the largest maximised likelihood.
 
@@ -282,11 +286,29 @@ impl ExemplarGrid {
         let (mut u, mut v) = self.global(outer, s, t);
         if refine {
             let (iu, iv) = self.cell_of(u, v);
-            let cell = Cell::new(iu, iv, iu + 1, iv + 1);
+            let mut cell = Cell::new(iu, iv, iu + 1, iv + 1);
             let (s2, t2, l2) =
                 self.climb(cell, seq, params, params.tolerance, &mut ws, &mut evals)?;
             (u, v) = self.global(cell, s2, t2);
             l = l2;
+            // An estimate in the margin belongs to the neighbouring cell (module docs).
+            let mut visited = vec![cell];
+            while visited.len() < (nu - 1) * (nv - 1) {
+                let (iu, iv) = self.cell_of(u, v);
+                let next = Cell::new(iu, iv, iu + 1, iv + 1);
+                if visited.contains(&next) {
+                    break;
+                }
+                let (s3, t3, l3) =
+                    self.climb(next, seq, params, params.tolerance, &mut ws, &mut evals)?;
+                if !(l3 > l) {
+                    break;
+                }
+                visited.push(next);
+                cell = next;
+                (u, v) = self.global(cell, s3, t3);
+                l = l3;
+            }
         }
         Ok(Recognition {
             u,

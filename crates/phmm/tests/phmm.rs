@@ -229,8 +229,8 @@ fn recognition_recovers_the_parameter_of_a_new_movement() {
 }
 
 /// The quasi-Newton recognition (analytic gradients of diagonal models) reaches the
-/// maximum of a brute-force scan of the likelihood over the grid, and recovers the
-/// parameter.
+/// maximum of a brute-force scan of the likelihood over the grid, also next to the
+/// cells' boundaries, and recovers the parameter.
 #[test]
 fn recognition_reaches_the_brute_force_maximum() {
     use phmm::hmm::Workspace;
@@ -239,7 +239,17 @@ fn recognition_reaches_the_brute_force_maximum() {
     let mut ws = Workspace::new();
     for n in [2, 3] {
         let g = grid_with(n, CovarianceKind::Diagonal);
-        for &(u, v) in &[(0.2, 0.7), (0.6, 0.35), (0.9, 0.9)] {
+        // The last four lie next to the 3 × 3 grid's inner cell boundaries, where the
+        // first cell's climb can end in its margin, i.e. in the neighbouring cell.
+        for &(u, v) in &[
+            (0.2, 0.7),
+            (0.6, 0.35),
+            (0.9, 0.9),
+            (0.52, 0.47),
+            (0.47, 0.53),
+            (0.51, 0.2),
+            (0.8, 0.49),
+        ] {
             let x = repetition2(u, v, &mut rng);
             let r = g.recognise(&x, &RecogParams::default()).unwrap();
             let mut best = f64::NEG_INFINITY;
@@ -324,4 +334,41 @@ fn warped_rms_of_eq3_is_invariant_to_timing_and_sees_offsets() {
     assert!(e > 0.015 && e <= 0.02 + 1e-9, "{e}");
     let two = Trajectory::uniform(0.0, 0.01, 2, vec![0.0; 20]).unwrap();
     assert!(warped_rms(&ta, &two).is_err());
+}
+
+/// A noisy movement next to the 3 × 3 grid's centre (found by a search over 300
+/// seeds: the one whose first cell's climb ended in the cell's margin, at (0.500,
+/// 0.503) with ln P −21.2 against the scan's −17.9): the climb moves on to the
+/// neighbouring cell and reaches the brute-force maximum.
+#[test]
+fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
+    use phmm::hmm::Workspace;
+    use phmm::recognize::RecogParams;
+    let mut ws = Workspace::new();
+    let g = grid_with(3, CovarianceKind::Diagonal);
+    let mut rng = rng_from_seed(1106);
+    let (u, v): (f64, f64) = (rng.random_range(0.3..0.7), rng.random_range(0.3..0.7));
+    assert!((u - 0.492).abs() < 1e-3 && (v - 0.453).abs() < 1e-3, "({u}, {v})");
+    let noise = Normal::new(0.0, 0.03).unwrap();
+    let x: Vec<f64> = repetition2(u, v, &mut rng)
+        .iter()
+        .map(|a| a + noise.sample(&mut rng))
+        .collect();
+    let r = g.recognise(&x, &RecogParams::default()).unwrap();
+    let mut best = f64::NEG_INFINITY;
+    for iv in 0..=40 {
+        for iu in 0..=40 {
+            let m = g.model_at(iu as f64 / 40.0, iv as f64 / 40.0).unwrap();
+            if let Ok(l) = m.log_likelihood(&x, &mut ws) {
+                best = best.max(l);
+            }
+        }
+    }
+    assert!(
+        r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
+        "recognised ln P {} at ({}, {}) below the scan's {best}",
+        r.log_likelihood,
+        r.u,
+        r.v
+    );
 }
