@@ -10,8 +10,13 @@
 //!
 //! Set `OAC_DEMO_CACHE=<dir>` to keep the tracked frames between runs; for sweeps,
 //! `WINDOW`, `HOLD`, `FLOOR`, `STATES`, `DMAX`, `LAG`, `GAIN`, `SETTLE`, `REFRACTORY`,
-//! `WARMUP`, `TREPS` and `PARTICLES` override the settings, and `MOCAP=1` trains on
-//! motion capture instead.
+//! `WARMUP`, `TREPS`, `RASTER` and `PARTICLES` override the settings, and `MOCAP=1`
+//! trains on motion capture instead. `FEAT=palm|blob|true|truepalm` feeds the
+//! recogniser (training and scenes) the tracked palm, the palm's skin blob, the true
+//! elbow and wrist, or the true elbow and palm in place of the tracked elbow and wrist
+//! (what a better tracker would give). `DIAG=1` prints per detection the
+//! log-likelihood at the true and the recovered parameter and the maximum of a 41 × 41
+//! scan, and the recognised parameter frame by frame around the hold.
 
 use oac_demo::{
     generator_params, random_events, track_scene, PointingRecognizer, RecognizerParams, Scene,
@@ -61,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             seed,
             100 * rp.raster + rp.train_repetitions,
         )?;
+        let frames = substitute(frames);
         PointingRecognizer::train_on_tracked(&generator, &params, &rp, &training, &frames)?
     };
     println!("trained in {:.1} s", t.elapsed().as_secs_f64());
@@ -70,15 +76,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut wrist_hold = vec![];
     for seed in first..first + n {
         let scene = Scene::build(&generator, &random_events(4, seed), &params, seed)?;
-        let frames = tracked_frames(&scene, &generator, &setup, seed, 0)?;
-        let features: Vec<[f64; 6]> = frames
-            .iter()
-            .map(|f| {
-                [
-                    f.elbow.x, f.elbow.y, f.elbow.z, f.wrist.x, f.wrist.y, f.wrist.z,
-                ]
-            })
-            .collect();
+        let frames = substitute(tracked_frames(&scene, &generator, &setup, seed, 0)?);
+        let features: Vec<[f64; 6]> = frames.iter().map(oac_demo::tracked_features).collect();
         let scores = recognizer.scores(&features)?;
         let ratio =
             |k: usize| scores[k].map_or(f64::NEG_INFINITY, |s| s.log_ratio_per_frame(rp.window));
@@ -109,17 +108,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         peak_min = peaks.iter().copied().fold(peak_min, f64::min);
         let mut hold_err = vec![];
         for e in &scene.events {
-            let mut sum = 0.0;
+            let (mut sum, mut psum, mut seen) = (0.0, 0.0, 0);
             for f in &frames[e.rest_frame..=e.hold_end_frame] {
                 let d = (f.wrist - f.true_wrist).norm();
                 wrist_hold.push(d);
                 sum += d;
+                psum += (f.palm - f.true_palm).norm();
+                seen += usize::from(f.palm_blob.is_some());
             }
+            let n = (e.hold_end_frame + 1 - e.rest_frame) as f64;
             hold_err.push(format!(
-                "({:.2},{:.2}) {:.1}",
+                "({:.2},{:.2}) {:.1} palm {:.1} blob {seen}/{n}",
                 e.table_uv[0],
                 e.table_uv[1],
-                100.0 * sum / (e.hold_end_frame + 1 - e.rest_frame) as f64
+                100.0 * sum / n,
+                100.0 * psum / n,
             ));
         }
         for (what, pick) in [("hold", true), ("idle", false)] {
@@ -143,6 +146,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     * 100.0
             };
             let we = m(&|f| f.wrist - f.true_wrist);
+            let pe = m(&|f| f.palm - f.true_palm);
+            let be = m(&|f| f.palm_blob.unwrap_or(f.true_palm) - f.true_palm);
+            let (mut pn, mut bn): (Vec<f64>, Vec<f64>) = ks
+                .iter()
+                .map(|&k| {
+                    let f = &frames[k];
+                    (
+                        (f.palm - f.true_palm).norm() * 100.0,
+                        f.palm_blob
+                            .map_or(f64::NAN, |b| (b - f.true_palm).norm() * 100.0),
+                    )
+                })
+                .unzip();
+            pn.sort_by(f64::total_cmp);
+            bn.retain(|x| x.is_finite());
+            bn.sort_by(f64::total_cmp);
+            println!(
+                "  {what}: palm error [{:.1} {:.1} {:.1}] median {:.1}; blob [{:.1} {:.1} {:.1}] median {:.1} ({} of {} seen)",
+                pe.x, pe.y, pe.z, pn[pn.len() / 2], be.x, be.y, be.z,
+                bn.get(bn.len() / 2).copied().unwrap_or(f64::NAN), bn.len(), ks.len()
+            );
             let ee = m(&|f| f.elbow - f.true_elbow);
             println!("  {what}: mean wrist error vector [{:.1} {:.1} {:.1}] cm, elbow [{:.1} {:.1} {:.1}] cm", we.x, we.y, we.z, ee.x, ee.y, ee.z);
         }
@@ -164,6 +188,48 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     missed += 1;
                     lines.push("missed".into());
                 }
+            }
+        }
+        if std::env::var("DIAG").is_ok() {
+            for e in &outcome.events {
+                let Some(i) = e.detection else { continue };
+                let d = &detections[i];
+                let w = &features[d.best_frame + 1 - h..=d.best_frame];
+                let [tu, tv] = e.truth.table_uv;
+                let at_truth = recognizer.log_likelihood_at(w, tu, tv)?;
+                let at_found = recognizer.log_likelihood_at(w, d.table_uv[0], d.table_uv[1])?;
+                let mut scan = (f64::NEG_INFINITY, 0.0, 0.0);
+                for a in 0..=40 {
+                    for b in 0..=40 {
+                        let (u, v) = (a as f64 / 40.0, b as f64 / 40.0);
+                        let l = recognizer.log_likelihood_at(w, u, v)?;
+                        if l > scan.0 {
+                            scan = (l, u, v);
+                        }
+                    }
+                }
+                let aligned = e.truth.rest_frame + rp.hold_frames;
+                let line: Vec<String> = (aligned.saturating_sub(6)..=aligned + 10)
+                    .filter_map(|k| scores[k].map(|s| (k, s)))
+                    .map(|(k, s)| {
+                        format!(
+                            "{:+}:({:.2},{:.2}){:.0}",
+                            k as i64 - aligned as i64,
+                            s.recognition.u,
+                            s.recognition.v,
+                            s.log_ratio_per_frame(rp.window)
+                        )
+                    })
+                    .collect();
+                println!(
+                    "    best {:+}; {}",
+                    d.best_frame as i64 - aligned as i64,
+                    line.join(" ")
+                );
+                println!(
+                    "    truth ({tu:.2},{tv:.2}) ll {at_truth:.1}; found ({:.2},{:.2}) ll {at_found:.1}; scan max ({:.2},{:.2}) ll {:.1}",
+                    d.table_uv[0], d.table_uv[1], scan.1, scan.2, scan.0
+                );
             }
         }
         let spurious = outcome.false_detections.len();
@@ -195,6 +261,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         100.0 * wrist_hold.get(wrist_hold.len() / 2).copied().unwrap_or(f64::NAN)
     );
     Ok(())
+}
+
+/// `frames` with the recogniser's inputs (the tracked elbow and wrist) replaced as
+/// `FEAT` says.
+fn substitute(mut frames: Vec<TrackedFrame>) -> Vec<TrackedFrame> {
+    let feat = std::env::var("FEAT").unwrap_or_default();
+    for f in &mut frames {
+        match feat.as_str() {
+            "palm" => f.wrist = f.palm,
+            "blob" => f.wrist = f.palm_blob.unwrap_or(f.palm),
+            "true" => (f.elbow, f.wrist) = (f.true_elbow, f.true_wrist),
+            "truepalm" => (f.elbow, f.wrist) = (f.true_elbow, f.true_palm),
+            _ => {}
+        }
+    }
+    frames
 }
 
 /// The tracked frames of `scene`, from the cache when `OAC_DEMO_CACHE` has them.

@@ -15,7 +15,8 @@ pub use pipeline::{
     RobotMove, ROBOT_REGION,
 };
 pub use recognize::{
-    Detection, Detector, Features, PointingRecognizer, RecognizerParams, WindowScore,
+    tracked_features, Detection, Detector, Features, PointingRecognizer, RecognizerParams,
+    WindowScore,
 };
 pub use robot::{example_movement, grasp_point, Reach, ReachLibrary, RobotParams};
 pub use scene::{generator_params, random_events, EventTruth, PointingEvent, Scene, SceneParams};

@@ -18,7 +18,9 @@
 
 use crate::error::{Error, Result};
 use crate::recognize::RecognizerParams;
-use crate::recognize::{Detection, Detector, Features, PointingRecognizer, WindowScore};
+use crate::recognize::{
+    tracked_features, Detection, Detector, Features, PointingRecognizer, WindowScore,
+};
 use crate::robot::{Reach, ReachLibrary, RobotParams};
 use crate::scene::{generator_params, EventTruth, PointingEvent, Scene, SceneParams};
 use crate::track::{track_scene, TrackedFrame, TrackerSetup};
@@ -390,8 +392,7 @@ impl Demo {
             seed,
             |k, left, right, output, frame| {
                 let t = Instant::now();
-                let (e, w) = (frame.elbow, frame.wrist);
-                features.push([e.x, e.y, e.z, w.x, w.y, w.z]);
+                features.push(tracked_features(frame));
                 let score = recognizer.score_at(&features, k)?;
                 let closed = detector.push(recognizer, k, score.as_ref());
                 scores.push(score);

@@ -88,9 +88,10 @@ impl Default for RecognizerParams {
     /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
     /// scenes of four random events each (seeds 11–15; `cargo run --release -p
     /// oac-demo --example calibrate -- 11 5`), never on the demo's test scene: there
-    /// idle windows reach 2.7 per frame and the twenty movements peak at 5.2 and more,
-    /// and the threshold is the midpoint, rounded. A shorter refractory time lets the
-    /// return of the arm (no model of its own yet) exceed the threshold.
+    /// idle windows reach 2.8 per frame and the twenty movements peak at 6.3 and more
+    /// (2.7 and 5.2 before mocap-pf's merge fix, when the threshold was set to their
+    /// midpoint, rounded). A shorter refractory time lets the return of the arm (no
+    /// model of its own yet) exceed the threshold.
     fn default() -> Self {
         Self {
             window: 12,
@@ -391,10 +392,7 @@ impl PointingRecognizer {
                 reason: "must be one per frame of the training scene",
             });
         }
-        let features: Vec<Features> = tracked
-            .iter()
-            .map(|f| features(&f.elbow, &f.wrist))
-            .collect();
+        let features: Vec<Features> = tracked.iter().map(tracked_features).collect();
         check_finite(&features)?;
         let n = params.raster;
         let mut groups: Vec<Vec<Vec<Features>>> = vec![Vec::new(); n * n];
@@ -513,6 +511,29 @@ impl PointingRecognizer {
             recognition,
             idle_log_likelihood,
         })
+    }
+
+    /// `ln P(X | λ^{uv})` of one window ([`PointingRecognizer::history`] frames) under
+    /// the PHMM's model at table parameter `(u, v)` (bilinear in its cell, paper 02
+    /// §4.3; outside the raster extrapolated from the nearest cell): what
+    /// [`PointingRecognizer::recognise`] maximises, for diagnostics.
+    ///
+    /// # Errors
+    /// As [`PointingRecognizer::recognise`]; a non-finite `u` or `v`.
+    pub fn log_likelihood_at(&self, window: &[Features], u: f64, v: f64) -> Result<f64> {
+        if window.len() != self.history() {
+            return Err(Error::InvalidParameter {
+                name: "window length",
+                value: window.len() as f64,
+                reason: "must equal RecognizerParams::window + RecognizerParams::lag",
+            });
+        }
+        check_finite(window)?;
+        let seq = sequence(window, &self.params);
+        Ok(self
+            .grid
+            .model_at(u, v)?
+            .log_likelihood(&seq, &mut phmm::Workspace::new())?)
     }
 
     /// Per frame of `features` the window's score
@@ -713,6 +734,17 @@ fn check_finite(frames: &[Features]) -> Result<()> {
 /// The features of one frame.
 fn features(elbow: &Point3<f64>, wrist: &Point3<f64>) -> Features {
     [elbow.x, elbow.y, elbow.z, wrist.x, wrist.y, wrist.z]
+}
+
+/// The recogniser's features of one tracked frame: its tracked right elbow and wrist.
+///
+/// The tracked palm ([`TrackedFrame::palm`]) is closer to the truth in the holds (1–3
+/// cm median against the wrist's 7 cm, whose flexion the tracker's model locks), yet
+/// recognises no better: on the calibration scenes 4.6 cm mean position error against
+/// 4.3 cm with the wrist; with the true elbow and wrist or palm (a perfect tracker) 4.2
+/// and 4.1 cm (`docs/demo.md`).
+pub fn tracked_features(f: &TrackedFrame) -> Features {
+    features(&f.elbow, &f.wrist)
 }
 
 /// The training window of a movement whose hand comes to rest at frame `rest` of

@@ -60,6 +60,9 @@ impl TrackerSetup {
     }
 }
 
+/// Index of the right palm in mocap-pf's entities ([`mocap_pf::model::ENTITY_POINTS`]).
+const RIGHT_PALM: usize = 1;
+
 /// One tracked frame.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackedFrame {
@@ -71,6 +74,14 @@ pub struct TrackedFrame {
     pub true_elbow: Point3<f64>,
     /// The true right wrist (world, m; for the report).
     pub true_wrist: Point3<f64>,
+    /// The tracked right palm: the estimate's `r_palm` entity, the centre of the
+    /// palm's shapes (world, m).
+    pub palm: Point3<f64>,
+    /// The right hand's skin blob triangulated by the blob stage this frame (world, m;
+    /// `None`: not observed).
+    pub palm_blob: Option<Point3<f64>>,
+    /// The true right palm entity (world, m; for the report).
+    pub true_palm: Point3<f64>,
 }
 
 /// The tracking of a whole scene.
@@ -129,8 +140,10 @@ where
         Ok([get("r_elbow")?, get("r_wrist")?])
     };
     let (render_points, tracker_points) = (points(render_model)?, points(tracker_body.model())?);
-    let (mut render_state, mut tracker_state) =
-        (render_model.new_state(), tracker_body.model().new_state());
+    let (mut render_ws, mut tracker_state) = (
+        render_body.new_workspace(),
+        tracker_body.model().new_state(),
+    );
     let (mut left, mut right) = (RgbImage::default(), RgbImage::default());
     let mut out = Tracked {
         frames: Vec::with_capacity(scene.len()),
@@ -145,7 +158,9 @@ where
         let t = Instant::now();
         let frame = tracker.track(&left, &right)?;
         out.track_s += t.elapsed().as_secs_f64();
-        render_model.forward(q, &mut render_state)?;
+        render_body.pose(q, &mut render_ws)?;
+        let true_entities = render_body.entities(&render_ws)?;
+        let render_state = render_ws.state();
         tracker_body
             .model()
             .forward(&frame.estimate.mean, &mut tracker_state)?;
@@ -153,8 +168,11 @@ where
         let tracked = TrackedFrame {
             elbow: at(tracker_body.model(), &tracker_state, tracker_points[0])?,
             wrist: at(tracker_body.model(), &tracker_state, tracker_points[1])?,
-            true_elbow: at(render_model, &render_state, render_points[0])?,
-            true_wrist: at(render_model, &render_state, render_points[1])?,
+            true_elbow: at(render_model, render_state, render_points[0])?,
+            true_wrist: at(render_model, render_state, render_points[1])?,
+            palm: frame.entities[RIGHT_PALM],
+            palm_blob: frame.blobs[RIGHT_PALM],
+            true_palm: true_entities[RIGHT_PALM],
         };
         on_frame(k, &left, &right, &frame, &tracked)?;
         out.frames.push(tracked);

@@ -46,6 +46,19 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
         let got = r.recognise(&window).unwrap().recognition;
         let truth = place * nalgebra::Point3::from(nalgebra::Vector3::from(rec.table_point));
         errors.push((r.table_point(got.u, got.v) - truth).norm());
+        // The likelihood the recognition maximises, at its estimate and elsewhere.
+        let at = |u: f64, v: f64| r.log_likelihood_at(&window, u, v).unwrap();
+        let best = at(got.u.clamp(0.0, 1.0), got.v.clamp(0.0, 1.0));
+        if (0.0..=1.0).contains(&got.u) && (0.0..=1.0).contains(&got.v) {
+            assert!(
+                (best - got.log_likelihood).abs() < 1e-6 * got.log_likelihood.abs().max(1.0),
+                "{best} vs {} at {:?}",
+                got.log_likelihood,
+                (got.u, got.v)
+            );
+        }
+        let corners = [at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0), at(1.0, 1.0)];
+        assert!(corners.iter().all(|&l| l < best), "{corners:?} vs {best}");
     }
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!(mean < 0.06, "mean position error {mean} m: {errors:?}");
@@ -125,12 +138,23 @@ fn bad_input_is_an_error() {
         r.recognise(&[[0.0; 6]; 3]),
         Err(Error::InvalidParameter { .. })
     ));
+    assert!(matches!(
+        r.log_likelihood_at(&[[0.0; 6]; 3], 0.5, 0.5),
+        Err(Error::InvalidParameter { .. })
+    ));
     let mut window = vec![[0.5; 6]; r.history()];
     window[3][4] = f64::NAN;
     assert!(matches!(
         r.recognise(&window),
         Err(Error::InvalidParameter { value, .. }) if value.is_nan()
     ));
+    assert!(matches!(
+        r.log_likelihood_at(&window, 0.5, 0.5),
+        Err(Error::InvalidParameter { value, .. }) if value.is_nan()
+    ));
+    window[3][4] = 0.5;
+    assert!(r.log_likelihood_at(&window, f64::NAN, 0.5).is_err());
+    assert!(r.log_likelihood_at(&window, 0.5, 0.5).is_ok());
     for params in [
         RecognizerParams {
             window: 3,
@@ -242,6 +266,9 @@ fn perfect_tracking(g: &Generator, scene: &oac_demo::Scene) -> Vec<oac_demo::Tra
                 wrist: w,
                 true_elbow: e,
                 true_wrist: w,
+                palm: w,
+                palm_blob: Some(w),
+                true_palm: w,
             }
         })
         .collect()

@@ -348,7 +348,10 @@ fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
     let g = grid_with(3, CovarianceKind::Diagonal);
     let mut rng = rng_from_seed(1106);
     let (u, v): (f64, f64) = (rng.random_range(0.3..0.7), rng.random_range(0.3..0.7));
-    assert!((u - 0.492).abs() < 1e-3 && (v - 0.453).abs() < 1e-3, "({u}, {v})");
+    assert!(
+        (u - 0.492).abs() < 1e-3 && (v - 0.453).abs() < 1e-3,
+        "({u}, {v})"
+    );
     let noise = Normal::new(0.0, 0.03).unwrap();
     let x: Vec<f64> = repetition2(u, v, &mut rng)
         .iter()
