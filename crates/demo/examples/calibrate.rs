@@ -53,11 +53,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     rp.train_repetitions = env("TREPS").unwrap_or(rp.train_repetitions);
     rp.raster = env("RASTER").unwrap_or(rp.raster);
     let t = std::time::Instant::now();
-    let recognizer = if std::env::var("MOCAP").is_ok() {
-        PointingRecognizer::train(&generator, &params, &rp, 5)?
-    } else {
+    let train = |rp: &RecognizerParams| -> Result<PointingRecognizer, Box<dyn std::error::Error>> {
+        if std::env::var("MOCAP").is_ok() {
+            return Ok(PointingRecognizer::train(&generator, &params, rp, 5)?);
+        }
         // The seeds of `PointingRecognizer::train_tracked(…, 5)`.
-        let training = PointingRecognizer::training_scene(&generator, &params, &rp, 5)?;
+        let training = PointingRecognizer::training_scene(&generator, &params, rp, 5)?;
         let seed = oac_core::rng::item_seed(5, u64::MAX - 1);
         let frames = tracked_frames(
             &training,
@@ -67,8 +68,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             100 * rp.raster + rp.train_repetitions,
         )?;
         let frames = substitute(frames);
-        PointingRecognizer::train_on_tracked(&generator, &params, &rp, &training, &frames)?
+        Ok(PointingRecognizer::train_on_tracked(
+            &generator, &params, rp, &training, &frames,
+        )?)
     };
+    let recognizer = train(&rp)?;
+    // A second PHMM for the position only (`POSWIN` frames, stays up to `POSDMAX`),
+    // evaluated on the window ending at each detection's best frame.
+    let position_recognizer = match env::<usize>("POSWIN") {
+        Some(w) => Some(train(&RecognizerParams {
+            window: w,
+            durations: (rp.durations.0, env("POSDMAX").unwrap_or(rp.durations.1)),
+            states: env("POSSTATES").unwrap_or(rp.states),
+            ..rp
+        })?),
+        None => None,
+    };
+    let mut position_errors = vec![];
     println!("trained in {:.1} s", t.elapsed().as_secs_f64());
     println!("{rp:?}, {} particles", setup.filter.particles);
     let (mut idle_max, mut peak_min) = (f64::NEG_INFINITY, f64::INFINITY);
@@ -190,6 +206,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
+        if let Some(pr) = &position_recognizer {
+            for e in &outcome.events {
+                let Some(i) = e.detection else { continue };
+                let end = detections[i].best_frame;
+                let Some(start) = (end + 1).checked_sub(pr.history()) else {
+                    continue;
+                };
+                let r = pr.recognise(&features[start..=end])?.recognition;
+                position_errors.push((pr.table_point(r.u, r.v) - e.truth.table_point).norm());
+            }
+        }
         if std::env::var("DIAG").is_ok() {
             for e in &outcome.events {
                 let Some(i) = e.detection else { continue };
@@ -249,6 +276,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    if position_recognizer.is_some() {
+        println!(
+            "position from the second PHMM: mean {:.1} cm over {} detections",
+            100.0 * mean(&position_errors),
+            position_errors.len()
+        );
+    }
     wrist_hold.sort_by(f64::total_cmp);
     println!(
         "over {n} scenes: idle max {idle_max:.1}, smallest movement peak {peak_min:.1} (midpoint {:.1}); \
