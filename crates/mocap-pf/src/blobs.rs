@@ -496,9 +496,9 @@ pub struct TrackerParams {
     /// areas summing to at most this fraction of the largest track's area (a head
     /// touching a small skin-coloured patch of the background), the largest track is
     /// measured instead of merged, from the blob's moments minus the others' (their
-    /// areas at their predicted centroids). The largest track's area counts as at
-    /// least what the blob leaves of the others (a track that grew while merged; see
-    /// [`BlobTracker`]). Default 0.25 (a hand in front of the face, 0.3–0.5
+    /// areas at their predicted centroids). With still partners, the largest track's
+    /// area counts as at least what the blob leaves of them (a track that grew while
+    /// merged; see [`BlobTracker`]). Default 0.25 (a hand in front of the face, 0.3–0.5
     /// of the head's area, stays a merge); 0 turns it off.
     pub merge_dominance: f64,
     /// Only a track with at least this many own measurements can join another track's
@@ -601,6 +601,9 @@ pub struct Track {
     pub unmeasured: usize,
     /// Centroid of the last own measurement (px).
     last_measured: Point2<f64>,
+    /// The velocity as of the last own measurement (px/frame): not changed by the
+    /// predictions and merges since.
+    measured_velocity: Vector2<f64>,
 }
 
 impl Track {
@@ -638,9 +641,14 @@ impl Track {
             missed: 0,
             unmeasured: 0,
             last_measured: blob.centroid,
+            measured_velocity: Vector2::zeros(),
         }
     }
 }
+
+/// A track moving at most this fast at its last own measurement (px/frame) is still
+/// (a patch of the background), for the dominated-merge rule of [`BlobTracker`].
+const STILL_PX_PER_FRAME: f64 = 0.5;
 
 /// Multi-blob tracker of one camera with a constant-velocity model of each centroid.
 ///
@@ -667,12 +675,15 @@ impl Track {
 ///    `(A c − Σ a_k x̂_k) / (A − Σ a_k)` and area `A − Σ a_k` from the blob's area `A` and
 ///    centroid `c` and the others' areas `a_k` and predictions `x̂_k`; the blob as it is
 ///    when it exceeds the track's own last area by less than half of `Σ a_k` (the
-///    others are hidden behind it, not in it). Its own area counts as at least
-///    `A − Σ a_k`: a track that grew while merged (a hand coming over a small still
-///    patch and turning to show more skin) dominates once the blob leaves more than
-///    `Σ a_k / merge_dominance` to it, and is then measured from the blob as it is (it
-///    hides the patch); judged by its last own area it would stay merged for good,
-///    since the blob keeps exceeding that area by the sticky-merge margin.
+///    others are hidden behind it, not in it). When the others were still at their
+///    last own measurements (at most 0.5 px/frame: patches of the background), its
+///    own area counts as at least `A − Σ a_k`: a track that grew while merged (a hand
+///    coming over a small still patch and turning to show more skin) dominates once
+///    the blob leaves more than `Σ a_k / merge_dominance` to it, and is then measured
+///    from the blob as it is (it hides the patch); judged by its last own area it
+///    would stay merged for good, since the blob keeps exceeding that area by the
+///    sticky-merge margin. A moving partner (a hand in front of the face) may be the
+///    one that grew, so its merge stays one.
 /// 4. **Update** measured tracks: position = the detection's centroid, velocity
 ///    smoothed with `velocity_smoothing` (see [`TrackerParams`]), area and size from
 ///    the detection.
@@ -854,12 +865,16 @@ impl BlobTracker {
             }
             let (a, rest) = (b.area as f64, b.area as f64 - others_area);
             let top_area = self.tracks[top].area;
-            // The top track is at least what the blob leaves of the others: a hand that
-            // grows while it is merged (coming towards the cameras over a small patch
-            // of the background, which it then hides) is not judged by its area before
-            // the merge, and is measured from the whole blob.
-            let grew = others_area > p.merge_dominance * top_area;
-            let grown = top_area.max(rest);
+            // With still partners only, the top track is at least what the blob leaves
+            // of them: a hand that grows while it is merged (coming towards the cameras
+            // over a small still patch of the background, which it then hides) is not
+            // judged by its area before the merge, and is measured from the whole blob.
+            // A moving partner (a hand in front of the face) may be what grew.
+            let still = members()
+                .filter(|&k| k != top)
+                .all(|k| self.tracks[k].measured_velocity.norm() <= STILL_PX_PER_FRAME);
+            let grew = still && others_area > p.merge_dominance * top_area;
+            let grown = if still { top_area.max(rest) } else { top_area };
             if others_area > 0.0 && others_area <= p.merge_dominance * grown && rest > 0.5 * a {
                 // Subtract the others only if the blob is large enough to hold them (a
                 // partner that went behind the top one is not in the blob).
@@ -912,6 +927,7 @@ impl BlobTracker {
                 } else {
                     t.velocity * (1.0 - alpha) + v_obs * alpha
                 };
+                t.measured_velocity = t.velocity;
                 t.state = TrackState::Measured;
                 t.position = centroid;
                 t.last_measured = centroid;

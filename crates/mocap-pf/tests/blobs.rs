@@ -312,6 +312,27 @@ fn crossing_discs_merge_without_swapping_ids() {
         }
         let ta = tr.track(id_a).unwrap();
         let tb = tr.track(id_b).unwrap();
+        if std::env::var("DBG").is_ok() {
+            let d: Vec<String> = tr
+                .tracks()
+                .iter()
+                .map(|k| {
+                    format!(
+                        "{:?}@({:.1},{:.1})a{:.0}",
+                        k.state, k.position.x, k.position.y, k.area
+                    )
+                })
+                .collect();
+            println!(
+                "{t}: blobs {} {:?} | {}",
+                blobs.len(),
+                blobs
+                    .iter()
+                    .map(|b| (b.area, b.centroid.x))
+                    .collect::<Vec<_>>(),
+                d.join(" ")
+            );
+        }
         if blobs.len() == 1 {
             merged_frames += 1;
             assert_eq!(ta.state, TrackState::Merged, "frame {t}");
@@ -1322,6 +1343,27 @@ fn a_merged_track_is_held_inside_the_merged_blobs_box() {
                 (tr.tracks()[1].id, t0.id)
             }
         });
+        if std::env::var("DBG").is_ok() {
+            let d: Vec<String> = tr
+                .tracks()
+                .iter()
+                .map(|k| {
+                    format!(
+                        "{:?}@({:.1},{:.1})a{:.0}",
+                        k.state, k.position.x, k.position.y, k.area
+                    )
+                })
+                .collect();
+            println!(
+                "{t}: blobs {} {:?} | {}",
+                blobs.len(),
+                blobs
+                    .iter()
+                    .map(|b| (b.area, b.centroid.x))
+                    .collect::<Vec<_>>(),
+                d.join(" ")
+            );
+        }
         if blobs.len() == 1 {
             merged_frames += 1;
             let start = *merge_start.get_or_insert(t);
@@ -1708,6 +1750,38 @@ fn a_hand_growing_over_a_small_patch_is_measured_again() {
         );
         assert!(o.2 < 1e-9, "frame {t}: H {} px off", o.2);
     }
+}
+
+/// The growth rule is for still partners only: a hand (r = 7 px, 0.34 of the head's
+/// area) that moves at 2 px/frame across a still head (r = 12 px at (80, 60)) and grows
+/// meanwhile to r = 16 px (coming towards the cameras) makes the blob grow, not the
+/// head. Both stay merged; with the rule applied to moving partners too, the head would
+/// be "measured" at the blob's centroid, which the grown hand dominates, from the
+/// frame where the blob leaves four times the hand's area to the head.
+#[test]
+fn a_moving_partner_that_grows_keeps_the_merge() {
+    let hand_x = |t: usize| 40.0 + 2.0 * t as f64;
+    let hand_r = |t: usize| (7.0 + 0.5 * t.saturating_sub(12) as f64).min(16.0);
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(TrackerParams::default()).unwrap();
+    let (mut merged_frames, mut largest_blob) = (0, 0);
+    for t in 0..32 {
+        let blobs = blobs_of(&mut ex, &[(80.0, 60.0, 12.0), (hand_x(t), 60.0, hand_r(t))]);
+        tr.update(&blobs).unwrap();
+        assert_eq!(tr.tracks().len(), 2, "frame {t}");
+        if blobs.len() == 1 {
+            merged_frames += 1;
+            largest_blob = largest_blob.max(blobs[0].area);
+            let states: Vec<_> = tr.tracks().iter().map(|k| k.state).collect();
+            assert_eq!(states, [TrackState::Merged; 2], "frame {t}");
+        }
+    }
+    assert!(merged_frames >= 15, "{merged_frames} merged frames");
+    // The blob grew beyond the head plus four hands before the merge.
+    assert!(
+        largest_blob > 441 + 4 * 149,
+        "largest blob {largest_blob} px"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
