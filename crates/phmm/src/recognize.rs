@@ -17,10 +17,12 @@
 //! (paper 02 §5.3: the likelihood peak can be very sharp) by `inflation^(1 - l/L)`,
 //! `l = 0..L`, a few iterations each; the last level climbs the true likelihood to
 //! convergence (the outer stage of a grid with more cells only to 100× the tolerance:
-//! it just picks the cell). When the cell's climb ends beyond the cell (in its `ε`
-//! margin, still inside the grid), the estimate lies in a neighbouring cell, whose own
-//! bilinear model is the one [`ExemplarGrid::model_at`] gives there: the climb moves to
-//! that cell, and keeps the move while the likelihood grows (at most once per cell).
+//! it just picks the cell). The margin `ε` applies only to the grid's outer edges: a
+//! cell's edge shared with a neighbour is a bound of its climb, since beyond it the
+//! neighbour's own bilinear model holds (the one [`ExemplarGrid::model_at`] gives).
+//! A climb that ends on such an edge continues in the neighbour (the diagonal one at
+//! a corner), and keeps the move while the likelihood grows (each cell once); the
+//! reported likelihood is thus always that of `model_at(u, v)`.
 //! Models that an [`AffineFamily`] cannot represent (full covariances)
 //! are interpolated explicitly and climbed on central-difference gradients. The
 //! movement type is the grid (class) with the largest maximised likelihood.
@@ -229,8 +231,17 @@ impl ExemplarGrid {
         evals: &mut usize,
     ) -> Result<(f64, f64, f64)> {
         let mut obj = self.objective(c);
-        let lo = -p.eps;
-        let hi = 1.0 + p.eps;
+        // The margin `ε` only where the cell's side is the grid's: inside the grid the
+        // neighbouring cell's own model continues beyond the shared edge.
+        let (nu, nv) = (self.us.len(), self.vs.len());
+        let lo = [
+            if c.iu0 == 0 { -p.eps } else { 0.0 },
+            if c.iv0 == 0 { -p.eps } else { 0.0 },
+        ];
+        let hi = [
+            if c.iu1 + 1 == nu { 1.0 + p.eps } else { 1.0 },
+            if c.iv1 + 1 == nv { 1.0 + p.eps } else { 1.0 },
+        ];
         // Coarse start: the best of a 3 × 3 scan with inflated covariances.
         let mut x = [0.5, 0.5];
         let mut best = f64::NEG_INFINITY;
@@ -291,23 +302,43 @@ impl ExemplarGrid {
                 self.climb(cell, seq, params, params.tolerance, &mut ws, &mut evals)?;
             (u, v) = self.global(cell, s2, t2);
             l = l2;
-            // An estimate in the margin belongs to the neighbouring cell (module docs).
+            // A climb that ends on an edge shared with a neighbouring cell continues
+            // there while the likelihood grows (module docs).
             let mut visited = vec![cell];
-            while visited.len() < (nu - 1) * (nv - 1) {
-                let (iu, iv) = self.cell_of(u, v);
+            let (mut s, mut t) = (s2, t2);
+            loop {
+                let step = |x: f64, i0: usize, i1: usize, n: usize| -> isize {
+                    if x <= 0.0 && i0 > 0 {
+                        -1
+                    } else if x >= 1.0 && i1 + 1 < n {
+                        1
+                    } else {
+                        0
+                    }
+                };
+                let (du, dv) = (
+                    step(s, cell.iu0, cell.iu1, nu),
+                    step(t, cell.iv0, cell.iv1, nv),
+                );
+                if (du, dv) == (0, 0) {
+                    break;
+                }
+                let (iu, iv) = (
+                    cell.iu0.saturating_add_signed(du),
+                    cell.iv0.saturating_add_signed(dv),
+                );
                 let next = Cell::new(iu, iv, iu + 1, iv + 1);
                 if visited.contains(&next) {
                     break;
                 }
+                visited.push(next);
                 let (s3, t3, l3) =
                     self.climb(next, seq, params, params.tolerance, &mut ws, &mut evals)?;
                 if !(l3 > l) {
                     break;
                 }
-                visited.push(next);
-                cell = next;
-                (u, v) = self.global(cell, s3, t3);
-                l = l3;
+                (cell, s, t, l) = (next, s3, t3, l3);
+                (u, v) = self.global(cell, s, t);
             }
         }
         Ok(Recognition {
@@ -400,8 +431,9 @@ impl Objective<'_> {
     }
 }
 
-/// Projected BFGS ascent of `obj` from `x` inside the box `[lo, hi]²` (module docs):
-/// at most `iters` iterations, stopping when a step moves less than `tol`.
+/// Projected BFGS ascent of `obj` from `x` inside the box `[lo₀, hi₀] × [lo₁, hi₁]`
+/// (module docs): at most `iters` iterations, stopping when a step moves less than
+/// `tol`.
 #[allow(clippy::too_many_arguments)]
 fn ascend(
     obj: &mut Objective<'_>,
@@ -409,7 +441,7 @@ fn ascend(
     infl: f64,
     iters: usize,
     tol: f64,
-    (lo, hi): (f64, f64),
+    (lo, hi): ([f64; 2], [f64; 2]),
     seq: &[f64],
     ws: &mut Workspace,
     evals: &mut usize,
@@ -425,7 +457,8 @@ fn ascend(
     let mut h: Option<[f64; 4]> = None;
     for _ in 0..iters {
         // Coordinates at a bound with the gradient pointing outward stay there.
-        let free = [0, 1].map(|i| !((x[i] <= lo && g[i] < 0.0) || (x[i] >= hi && g[i] > 0.0)));
+        let free =
+            [0, 1].map(|i| !((x[i] <= lo[i] && g[i] < 0.0) || (x[i] >= hi[i] && g[i] > 0.0)));
         let gm = [0, 1].map(|i| if free[i] { g[i] } else { 0.0 });
         let gnorm = gm[0].hypot(gm[1]);
         if !(gnorm > 0.0) {
@@ -449,7 +482,7 @@ fn ascend(
         let mut alpha = 1.0;
         let mut accepted = None;
         while alpha * d[0].hypot(d[1]) >= 0.1 * tol {
-            let xn = [0, 1].map(|i| (x[i] + alpha * d[i]).clamp(lo, hi));
+            let xn = [0, 1].map(|i| (x[i] + alpha * d[i]).clamp(lo[i], hi[i]));
             let step = [xn[0] - x[0], xn[1] - x[1]];
             *evals += 1;
             let (fnew, gnew) = obj.value_grad(xn[0], xn[1], infl, seq, ws)?;

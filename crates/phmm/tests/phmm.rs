@@ -337,9 +337,10 @@ fn warped_rms_of_eq3_is_invariant_to_timing_and_sees_offsets() {
 }
 
 /// A noisy movement next to the 3 × 3 grid's centre (found by a search over 300
-/// seeds: the one whose first cell's climb ended in the cell's margin, at (0.500,
-/// 0.503) with ln P −21.2 against the scan's −17.9): the climb moves on to the
-/// neighbouring cell and reaches the brute-force maximum.
+/// seeds: the one whose first cell's climb ended beyond the cell, in a margin it no
+/// longer has inside the grid, at (0.500, 0.503) with ln P −21.2 against the scan's
+/// −17.9): the climb continues in the neighbouring cell and reaches the brute-force
+/// maximum, with the likelihood of the model at the estimate.
 #[test]
 fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
     use phmm::hmm::Workspace;
@@ -374,4 +375,10 @@ fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
         r.u,
         r.v
     );
+    let at = g
+        .model_at(r.u, r.v)
+        .unwrap()
+        .log_likelihood(&x, &mut ws)
+        .unwrap();
+    assert!((at - r.log_likelihood).abs() < 1e-6 * at.abs().max(1.0));
 }
