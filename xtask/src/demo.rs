@@ -234,7 +234,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "Nothing downstream of the cameras sees the truth: the person is tracked from the rendered images, the PHMM is trained on a tracked training scene of its own seed, and the threshold and the detector's timing were chosen on five further training scenes (seeds 11-15).".into(),
         "pipeline_fps counts tracking, recognition and the robot's planning, not the rendering (the cameras' part); rendering_fps is given apart.".into(),
         "The robot's final distance is that of the synthesised movement's last palm position (forward kinematics) from the recovered position's grasp point.".into(),
-        "Pointing at table positions next to the resting hand (small u, large v) moves the wrist by only about 5 cm; those movements score lowest (ratio 6-8 per frame on the calibration scenes, idle windows up to 2.8).".into(),
+        "Pointing at table positions next to the resting hand (small u, large v) moves the wrist by only about 5 cm; those movements score lowest (ratio 6-8 per frame on the calibration scenes 11-15, idle windows up to 2.5).".into(),
     ];
     Ok(Report {
         paper: "demo".into(),

@@ -398,15 +398,32 @@ pub fn progress(len: u64, message: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// `git rev-parse HEAD` of the workspace, or `unknown`.
+/// `git rev-parse HEAD` of the workspace, or `unknown`; with `+dirty` appended when
+/// tracked files other than the results themselves (`docs/results/`) differ from it,
+/// so a report never names a commit whose code did not make it.
 pub fn git_commit(root: &Path) -> String {
-    std::process::Command::new("git")
-        .arg("rev-parse")
-        .arg("HEAD")
-        .current_dir(root)
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(root)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let Some(head) = git(&["rev-parse", "HEAD"]) else {
+        return "unknown".into();
+    };
+    let changed = git(&[
+        "status",
+        "--porcelain",
+        "--untracked-files=no",
+        "--",
+        ".",
+        ":(exclude)docs/results",
+    ]);
+    match changed {
+        Some(c) if c.is_empty() => head,
+        _ => format!("{head}+dirty"),
+    }
 }

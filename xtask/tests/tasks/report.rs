@@ -165,3 +165,42 @@ fn check_against_a_written_baseline() {
             .unwrap();
     assert_eq!(kept.metrics["err"].value, 0.5);
 }
+
+/// The commit a report names: `+dirty` while tracked files other than the results
+/// differ from it; `unknown` outside a repository.
+#[test]
+fn the_commit_is_marked_dirty_by_code_changes_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let git = |args: &[&str]| {
+        let ok = std::process::Command::new("git")
+            .args([
+                "-c",
+                "user.name=t",
+                "-c",
+                "user.email=t@t",
+                "-c",
+                "commit.gpgsign=false",
+            ])
+            .args(args)
+            .current_dir(root)
+            .output()
+            .unwrap()
+            .status
+            .success();
+        assert!(ok, "git {args:?}");
+    };
+    assert_eq!(git_commit(root), "unknown");
+    git(&["init", "-q"]);
+    std::fs::create_dir_all(root.join("docs/results")).unwrap();
+    std::fs::write(root.join("code.rs"), "fn main() {}").unwrap();
+    std::fs::write(root.join("docs/results/x.json"), "{}").unwrap();
+    git(&["add", "."]);
+    git(&["commit", "-q", "-m", "first"]);
+    let head = git_commit(root);
+    assert_eq!(head.len(), 40, "{head}");
+    std::fs::write(root.join("docs/results/x.json"), "{\"a\": 1}").unwrap();
+    assert_eq!(git_commit(root), head);
+    std::fs::write(root.join("code.rs"), "fn main() { }").unwrap();
+    assert_eq!(git_commit(root), format!("{head}+dirty"));
+}
