@@ -16,7 +16,10 @@
 //! elbow and wrist, or the true elbow and palm in place of the tracked elbow and wrist
 //! (what a better tracker would give). `DIAG=1` prints per detection the
 //! log-likelihood at the true and the recovered parameter and the maximum of a 41 × 41
-//! scan, and the recognised parameter frame by frame around the hold.
+//! scan, and the recognised parameter frame by frame around the hold. `POSWIN=w`
+//! (with `POSDMAX`, `POSSTATES`) also trains a second PHMM on `w`-frame windows and
+//! prints the position error it gives at each detection's best frame. Delete the
+//! cache when the tracker changes: its files are keyed by scene and particles only.
 
 use oac_demo::{
     generator_params, random_events, track_scene, PointingRecognizer, RecognizerParams, Scene,

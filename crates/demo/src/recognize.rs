@@ -88,7 +88,7 @@ impl Default for RecognizerParams {
     /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
     /// scenes of four random events each (seeds 11–15; `cargo run --release -p
     /// oac-demo --example calibrate -- 11 5`), never on the demo's test scene: there
-    /// idle windows reach 2.8 per frame and the twenty movements peak at 6.3 and more
+    /// idle windows reach 2.5 per frame and the twenty movements peak at 6.1 and more
     /// (2.7 and 5.2 before mocap-pf's merge fix, when the threshold was set to their
     /// midpoint, rounded). A shorter refractory time lets the return of the arm (no
     /// model of its own yet) exceed the threshold.
@@ -740,8 +740,8 @@ fn features(elbow: &Point3<f64>, wrist: &Point3<f64>) -> Features {
 ///
 /// The tracked palm ([`TrackedFrame::palm`]) is closer to the truth in the holds (1–3
 /// cm median against the wrist's 7 cm, whose flexion the tracker's model locks), yet
-/// recognises no better: on the calibration scenes 4.6 cm mean position error against
-/// 4.3 cm with the wrist; with the true elbow and wrist or palm (a perfect tracker) 4.2
+/// recognises no better: on the calibration scenes 4.4 cm mean position error against
+/// 4.2 cm with the wrist; with the true elbow and wrist or palm (a perfect tracker) 4.2
 /// and 4.1 cm (`docs/demo.md`).
 pub fn tracked_features(f: &TrackedFrame) -> Features {
     features(&f.elbow, &f.wrist)
