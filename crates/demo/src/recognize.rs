@@ -494,15 +494,7 @@ impl PointingRecognizer {
     /// [`Error::InvalidParameter`] for a window of another length or a non-finite
     /// coordinate; recognition errors.
     pub fn recognise(&self, window: &[Features]) -> Result<WindowScore> {
-        if window.len() != self.history() {
-            return Err(Error::InvalidParameter {
-                name: "window length",
-                value: window.len() as f64,
-                reason: "must equal RecognizerParams::window + RecognizerParams::lag",
-            });
-        }
-        check_finite(window)?;
-        let seq = sequence(window, &self.params);
+        let seq = self.window_sequence(window)?;
         let recognition = self.grid.recognise(&seq, &self.recog)?;
         let idle_log_likelihood = self
             .idle
@@ -521,6 +513,20 @@ impl PointingRecognizer {
     /// # Errors
     /// As [`PointingRecognizer::recognise`]; a non-finite `u` or `v`.
     pub fn log_likelihood_at(&self, window: &[Features], u: f64, v: f64) -> Result<f64> {
+        let seq = self.window_sequence(window)?;
+        Ok(self
+            .grid
+            .model_at(u, v)?
+            .log_likelihood(&seq, &mut phmm::Workspace::new())?)
+    }
+
+    /// The models' observation sequence of one window of [`PointingRecognizer::history`]
+    /// frames.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a window of another length or a non-finite
+    /// coordinate.
+    fn window_sequence(&self, window: &[Features]) -> Result<Vec<f64>> {
         if window.len() != self.history() {
             return Err(Error::InvalidParameter {
                 name: "window length",
@@ -529,11 +535,7 @@ impl PointingRecognizer {
             });
         }
         check_finite(window)?;
-        let seq = sequence(window, &self.params);
-        Ok(self
-            .grid
-            .model_at(u, v)?
-            .log_likelihood(&seq, &mut phmm::Workspace::new())?)
+        Ok(sequence(window, &self.params))
     }
 
     /// Per frame of `features` the window's score

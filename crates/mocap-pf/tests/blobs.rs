@@ -312,27 +312,6 @@ fn crossing_discs_merge_without_swapping_ids() {
         }
         let ta = tr.track(id_a).unwrap();
         let tb = tr.track(id_b).unwrap();
-        if std::env::var("DBG").is_ok() {
-            let d: Vec<String> = tr
-                .tracks()
-                .iter()
-                .map(|k| {
-                    format!(
-                        "{:?}@({:.1},{:.1})a{:.0}",
-                        k.state, k.position.x, k.position.y, k.area
-                    )
-                })
-                .collect();
-            println!(
-                "{t}: blobs {} {:?} | {}",
-                blobs.len(),
-                blobs
-                    .iter()
-                    .map(|b| (b.area, b.centroid.x))
-                    .collect::<Vec<_>>(),
-                d.join(" ")
-            );
-        }
         if blobs.len() == 1 {
             merged_frames += 1;
             assert_eq!(ta.state, TrackState::Merged, "frame {t}");
@@ -1343,27 +1322,6 @@ fn a_merged_track_is_held_inside_the_merged_blobs_box() {
                 (tr.tracks()[1].id, t0.id)
             }
         });
-        if std::env::var("DBG").is_ok() {
-            let d: Vec<String> = tr
-                .tracks()
-                .iter()
-                .map(|k| {
-                    format!(
-                        "{:?}@({:.1},{:.1})a{:.0}",
-                        k.state, k.position.x, k.position.y, k.area
-                    )
-                })
-                .collect();
-            println!(
-                "{t}: blobs {} {:?} | {}",
-                blobs.len(),
-                blobs
-                    .iter()
-                    .map(|b| (b.area, b.centroid.x))
-                    .collect::<Vec<_>>(),
-                d.join(" ")
-            );
-        }
         if blobs.len() == 1 {
             merged_frames += 1;
             let start = *merge_start.get_or_insert(t);

@@ -228,6 +228,20 @@ fn recognition_recovers_the_parameter_of_a_new_movement() {
     assert!(g.recognise(&x, &bad).is_err());
 }
 
+/// The largest `ln P(x | λ^{uv})` of a 41 × 41 scan of `[0, 1]²` (brute force).
+fn scan_max(g: &phmm::recognize::ExemplarGrid, x: &[f64], ws: &mut phmm::hmm::Workspace) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    for iv in 0..=40 {
+        for iu in 0..=40 {
+            let m = g.model_at(iu as f64 / 40.0, iv as f64 / 40.0).unwrap();
+            if let Ok(l) = m.log_likelihood(x, ws) {
+                best = best.max(l);
+            }
+        }
+    }
+    best
+}
+
 /// The quasi-Newton recognition (analytic gradients of diagonal models) reaches the
 /// maximum of a brute-force scan of the likelihood over the grid, also next to the
 /// cells' boundaries, and recovers the parameter.
@@ -252,15 +266,7 @@ fn recognition_reaches_the_brute_force_maximum() {
         ] {
             let x = repetition2(u, v, &mut rng);
             let r = g.recognise(&x, &RecogParams::default()).unwrap();
-            let mut best = f64::NEG_INFINITY;
-            for iv in 0..=40 {
-                for iu in 0..=40 {
-                    let m = g.model_at(iu as f64 / 40.0, iv as f64 / 40.0).unwrap();
-                    if let Ok(l) = m.log_likelihood(&x, &mut ws) {
-                        best = best.max(l);
-                    }
-                }
-            }
+            let best = scan_max(&g, &x, &mut ws);
             assert!(
                 r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
                 "{n}x{n} ({u}, {v}): recognised ln P {} below the scan's {best}",
@@ -359,15 +365,7 @@ fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
         .map(|a| a + noise.sample(&mut rng))
         .collect();
     let r = g.recognise(&x, &RecogParams::default()).unwrap();
-    let mut best = f64::NEG_INFINITY;
-    for iv in 0..=40 {
-        for iu in 0..=40 {
-            let m = g.model_at(iu as f64 / 40.0, iv as f64 / 40.0).unwrap();
-            if let Ok(l) = m.log_likelihood(&x, &mut ws) {
-                best = best.max(l);
-            }
-        }
-    }
+    let best = scan_max(&g, &x, &mut ws);
     assert!(
         r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
         "recognised ln P {} at ({}, {}) below the scan's {best}",
