@@ -228,8 +228,16 @@ fn recognition_recovers_the_parameter_of_a_new_movement() {
     assert!(g.recognise(&x, &bad).is_err());
 }
 
-/// The largest `ln P(x | λ^{uv})` of a 41 × 41 scan of `[0, 1]²` (brute force).
-fn scan_max(g: &phmm::recognize::ExemplarGrid, x: &[f64], ws: &mut phmm::hmm::Workspace) -> f64 {
+/// Asserts that recognition `r` of `x` reaches the largest `ln P(x | λ^{uv})` of a
+/// 41 × 41 brute-force scan of `[0, 1]²`, and that its reported likelihood is the
+/// model's at its estimate.
+fn assert_scan_maximum(
+    g: &phmm::recognize::ExemplarGrid,
+    x: &[f64],
+    r: &phmm::recognize::Recognition,
+    ws: &mut phmm::hmm::Workspace,
+    case: &str,
+) {
     let mut best = f64::NEG_INFINITY;
     for iv in 0..=40 {
         for iu in 0..=40 {
@@ -239,7 +247,19 @@ fn scan_max(g: &phmm::recognize::ExemplarGrid, x: &[f64], ws: &mut phmm::hmm::Wo
             }
         }
     }
-    best
+    assert!(
+        r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
+        "{case}: recognised ln P {} at ({}, {}) below the scan's {best}",
+        r.log_likelihood,
+        r.u,
+        r.v
+    );
+    let at = g.model_at(r.u, r.v).unwrap().log_likelihood(x, ws).unwrap();
+    assert!(
+        (at - r.log_likelihood).abs() < 1e-6 * at.abs().max(1.0),
+        "{case}: reported ln P {} vs the model's at the estimate {at}",
+        r.log_likelihood
+    );
 }
 
 /// The quasi-Newton recognition (analytic gradients of diagonal models) reaches the
@@ -266,25 +286,13 @@ fn recognition_reaches_the_brute_force_maximum() {
         ] {
             let x = repetition2(u, v, &mut rng);
             let r = g.recognise(&x, &RecogParams::default()).unwrap();
-            let best = scan_max(&g, &x, &mut ws);
-            assert!(
-                r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
-                "{n}x{n} ({u}, {v}): recognised ln P {} below the scan's {best}",
-                r.log_likelihood
-            );
+            assert_scan_maximum(&g, &x, &r, &mut ws, &format!("{n}x{n} ({u}, {v})"));
             assert!(
                 (r.u - u).hypot(r.v - v) < 0.08,
                 "({u}, {v}) -> ({}, {})",
                 r.u,
                 r.v
             );
-            // The reported likelihood is the model's at the estimate.
-            let at = g
-                .model_at(r.u, r.v)
-                .unwrap()
-                .log_likelihood(&x, &mut ws)
-                .unwrap();
-            assert!((at - r.log_likelihood).abs() < 1e-6 * at.abs().max(1.0));
         }
     }
 }
@@ -365,18 +373,5 @@ fn a_climb_ending_in_the_cell_margin_moves_to_the_neighbouring_cell() {
         .map(|a| a + noise.sample(&mut rng))
         .collect();
     let r = g.recognise(&x, &RecogParams::default()).unwrap();
-    let best = scan_max(&g, &x, &mut ws);
-    assert!(
-        r.log_likelihood >= best - 1e-6 * best.abs().max(1.0),
-        "recognised ln P {} at ({}, {}) below the scan's {best}",
-        r.log_likelihood,
-        r.u,
-        r.v
-    );
-    let at = g
-        .model_at(r.u, r.v)
-        .unwrap()
-        .log_likelihood(&x, &mut ws)
-        .unwrap();
-    assert!((at - r.log_likelihood).abs() < 1e-6 * at.abs().max(1.0));
+    assert_scan_maximum(&g, &x, &r, &mut ws, "next to the centre");
 }
