@@ -777,6 +777,32 @@ impl StereoRig {
         self.right.world_from_camera.inverse() * self.left.world_from_camera
     }
 
+    /// `true` when the rig is a rectified, distortion-free pair whose image rows
+    /// correspond: equal intrinsics, no lens distortion, parallel camera axes
+    /// (`right_from_left` rotation below 1e-9 rad) and the right camera's centre on the
+    /// left camera's +x axis (its y and z below 1e-9 of the baseline). A world point
+    /// then projects to the same row `v` in both images and to columns
+    /// `u_L - u_R = f_x b / Z > 0` (its disparity, `Z` its depth in the left camera).
+    pub fn is_rectified(&self) -> bool {
+        let (kl, kr) = (&self.left.intrinsics, &self.right.intrinsics);
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+        let intrinsics = same(kl.fx, kr.fx)
+            && same(kl.fy, kr.fy)
+            && same(kl.cx, kr.cx)
+            && same(kl.cy, kr.cy)
+            && kl.is_distortion_free()
+            && kr.is_distortion_free();
+        let rl = self.right_from_left();
+        // The right centre in the left frame.
+        let t = rl.inverse().translation.vector;
+        let b = t.norm();
+        intrinsics
+            && rl.rotation.angle() <= 1e-9
+            && t.x > 0.0
+            && t.y.abs() <= 1e-9 * b
+            && t.z.abs() <= 1e-9 * b
+    }
+
     /// Distance between the optical centres (m).
     pub fn baseline(&self) -> f64 {
         (self.right.centre() - self.left.centre()).norm()
@@ -1041,6 +1067,33 @@ mod tests {
         )
         .unwrap();
         StereoRig::new(left, right).unwrap()
+    }
+
+    #[test]
+    fn only_row_aligned_rigs_are_rectified() {
+        assert!(parallel_rig().is_rectified());
+        let rig = |k_right: Intrinsics, at: Translation3<f64>, rot: UnitQuaternion<f64>| {
+            let left = Camera::new(k(), 640, 480, Isometry3::identity()).unwrap();
+            let right = Camera::new(k_right, 640, 480, Isometry3::from_parts(at, rot)).unwrap();
+            StereoRig::new(left, right).unwrap().is_rectified()
+        };
+        let (x, id) = (Translation3::new(0.1, 0.0, 0.0), UnitQuaternion::identity());
+        assert!(rig(k(), x, id));
+        // The right camera on the left's −x side: disparities would be negative.
+        assert!(!rig(k(), Translation3::new(-0.1, 0.0, 0.0), id));
+        // 1 mm up, or verged by 1 mrad: rows no longer correspond.
+        assert!(!rig(k(), Translation3::new(0.1, 0.001, 0.0), id));
+        assert!(!rig(
+            k(),
+            x,
+            UnitQuaternion::from_euler_angles(0.0, 1e-3, 0.0)
+        ));
+        // Another focal length, principal point or any distortion.
+        let k2 = Intrinsics::new(501.0, 500.0, 320.0, 240.0).unwrap();
+        assert!(!rig(k2, x, id));
+        let k3 = Intrinsics::new(500.0, 500.0, 320.0, 241.0).unwrap();
+        assert!(!rig(k3, x, id));
+        assert!(!rig(k().with_distortion(-0.1, 0.0).unwrap(), x, id));
     }
 
     #[test]
