@@ -2,12 +2,16 @@
 //! `mocap-pf/pipeline/<stage>/320x240` for each stage (smoothing, hsv, segmentation,
 //! gradient, gradient_map) and `mocap-pf/pipeline/all/320x240` for `Pipeline::process`
 //! (all stages, buffers reused). The paper runs the pipeline twice per stereo pair.
+//! `mocap-pf/blobs/silhouette_disparity/r10_s3`: the disparity of a hand-sized blob pair
+//! (discs of radius 10 px, 12.4 px apart) searched within 3 px, as the blob stage does
+//! for each measured pair.
 //!
 //! The frame is deterministic: a gray background with seeded uniform noise (±12 per
 //! channel, `ChaCha8Rng` seed 8), a blue shirt rectangle and three skin-coloured discs
 //! (head and hands).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use mocap_pf::blobs::{silhouette_disparity, BlobExtractor, BlobParams};
 use mocap_pf::image::{
     binary_gradient, gaussian_3x3, rgb_to_hsv, segment_skin_and_foreground, FloatImage,
     GradientMapFilter, GrayImage, HsvImage, Pipeline, PipelineParams, RgbImage,
@@ -87,6 +91,41 @@ fn bench(c: &mut Criterion) {
         b.iter(|| pipeline.process(black_box(&rgb)).expect("valid image"))
     });
     group.finish();
+
+    let disc = |cx: f64| -> Vec<u8> {
+        (0..W * H)
+            .map(|i| {
+                let (x, y) = ((i % W) as f64 - cx, (i / W) as f64 - 120.0);
+                u8::from(x * x + y * y <= 100.0)
+            })
+            .collect()
+    };
+    let mut ex = BlobExtractor::new();
+    let mut blob = |cx: f64| {
+        let b = ex
+            .extract(&disc(cx), W, H, &BlobParams::default())
+            .expect("valid mask")[0];
+        (ex.labels().to_vec(), b.bbox, b.centroid.x)
+    };
+    let (left, left_box, xl) = blob(160.3);
+    let (right, right_box, xr) = blob(147.9);
+    c.bench_function("mocap-pf/blobs/silhouette_disparity/r10_s3", |b| {
+        b.iter(|| {
+            silhouette_disparity(
+                black_box(&left),
+                1,
+                left_box,
+                black_box(&right),
+                1,
+                right_box,
+                W,
+                H,
+                xl - xr,
+                3,
+            )
+            .expect("valid input")
+        })
+    });
 }
 
 criterion_group!(benches, bench);

@@ -14,7 +14,12 @@
 //! 3. [`match_stereo`]: left/right matching "taking into account their size, the ratio
 //!    between the height and width of the bounding box, and the epipolar geometry", which
 //!    discards background regions seen in one view only or off the epipolar line.
-//! 4. [`triangulate`]: midpoint triangulation of matched centroids (oac-core).
+//! 4. [`triangulate`]: midpoint triangulation of matched centroids (oac-core). On a
+//!    rectified rig a measured pair's depth comes instead from the disparity at which
+//!    its two silhouettes agree best ([`silhouette_disparity`]; an extension of the
+//!    paper, which triangulates the centroids): a centroid moves with every pixel one
+//!    view sees and the other does not, so at 320 × 240 the hand's depth was off by up
+//!    to a pixel of disparity (15–20 cm at 2.2 m) for whole holds of a pose.
 //! 5. Identity ([`assign_head_and_hands`], kept over frames by track ids in
 //!    [`StereoBlobTracker`]), giving the 3-D vectors `c_1, c_2, c_3` (left hand, right
 //!    hand, head) of the distance cue `p_d` (§III-D); `None` where the paper sets
@@ -669,7 +674,11 @@ const STILL_PX_PER_FRAME: f64 = 0.5;
 ///    them jumps onto the merged centroid, held inside the merged blob's box (grown by
 ///    the margin; the velocity component that would leave it is zeroed). A track that was merged in the previous frame
 ///    stays merged while its detection is larger than `(1 + merge_area_tolerance)` times
-///    its own area (the partner may have left the gate meanwhile).
+///    its own area (the partner may have left the gate meanwhile) and, when no other
+///    track is in that detection, while the detection's box (grown by the margin)
+///    contains its prediction: a blob that moves off a lone merged track (a hand
+///    leaving a still patch of the background that it hides) is not its detection;
+///    the track is then predicted and the blob starts a track of its own.
 ///    A merge dominated by one track (the others' areas sum to at most
 ///    `merge_dominance` of its own) is that track's measurement instead: centroid
 ///    `(A c − Σ a_k x̂_k) / (A − Σ a_k)` and area `A − Σ a_k` from the blob's area `A` and
@@ -840,6 +849,28 @@ impl BlobTracker {
                         self.merged_into[k] = Some(j);
                     }
                 }
+            }
+        }
+
+        // A sticky merge alone in its blob ends when the blob's box has moved off the
+        // track's prediction: the track is hidden (predicted), and the blob is left to
+        // a track of its own. Held at the box's edge instead, a still patch of the
+        // background that a hand had passed over was dragged along with the hand's
+        // blob for good, and no track was born for the hand.
+        for i in 0..n {
+            let Some(j) = self.merged_into[i] else {
+                continue;
+            };
+            let partner = (0..n).any(|k| {
+                k != i && (self.merged_into[k] == Some(j) || self.track_blob[k] == Some(j))
+            });
+            if !partner
+                && self.track_blob[i] == Some(j)
+                && !blobs[j].bbox_contains(&self.predicted[i], p.merge_margin_px)
+            {
+                self.merged_into[i] = None;
+                self.track_blob[i] = None;
+                self.blob_taken[j] = false;
             }
         }
 
@@ -1461,6 +1492,151 @@ pub fn triangulate(
     Ok(p)
 }
 
+/// Largest search radius (px) of [`silhouette_disparity`] (and
+/// [`StereoBlobParams::disparity_search_px`]).
+pub const MAX_DISPARITY_SEARCH_PX: usize = 64;
+
+/// The disparity (px, `u_L - u_R` on a rectified rig) at which the silhouettes of one
+/// blob in each view agree best, to sub-pixel precision; `None` when the best agreement
+/// lies at (or runs into) either end of the search range.
+///
+/// The blobs are `left_label` of `left_labels` and `right_label` of `right_labels`
+/// (label images of [`BlobExtractor::labels`], both `width × height`, row-major), with
+/// bounding boxes `left_bbox`, `right_bbox` (`(x0, y0, x1, y1)`, inclusive, as
+/// [`Blob::bbox`]). For each integer shift `d` within `radius_px` of `around_px` (the
+/// centroids' disparity, say) the cost is the number of pixels on which the left
+/// silhouette and the right one shifted by `d` disagree (the area of their symmetric
+/// difference), counted over the union of the boxes; right pixels that a shift moves
+/// out of the image count as disagreeing. Rows are compared with the same rows, as on
+/// a rectified rig ([`StereoRig::is_rectified`]). The symmetric difference of a shape
+/// and its copy shifted by `s` grows like `|s|` for small `s`, so the sub-pixel offset
+/// of a strict minimum `c₀` between its neighbours `c₋`, `c₊` is the equiangular (V)
+/// fit `(c₋ - c₊) / (2 (max(c₋, c₊) - c₀))`; a minimum shared by consecutive shifts (a
+/// silhouette narrower than the other in every row fits anywhere inside it) gives
+/// their middle.
+///
+/// Unlike the difference of centroids, the result hardly moves with a few pixels that
+/// one view sees and the other does not (a thumb, a rim of shading): they add to every
+/// shift's cost alike, except to the shifts at which the other silhouette covers them.
+///
+/// Allocates nothing; costs `(2 radius + 1) × rows × columns` of the boxes.
+///
+/// Errors: label images that are not `width × height` ([`Error::DimensionMismatch`]);
+/// a box outside the image or with `x1 < x0` or `y1 < y0`, a non-finite `around_px` or
+/// one beyond `width + height`, or `radius_px` above [`MAX_DISPARITY_SEARCH_PX`]
+/// ([`Error::InvalidParameter`]).
+#[allow(clippy::too_many_arguments)]
+pub fn silhouette_disparity(
+    left_labels: &[u32],
+    left_label: u32,
+    left_bbox: (usize, usize, usize, usize),
+    right_labels: &[u32],
+    right_label: u32,
+    right_bbox: (usize, usize, usize, usize),
+    width: usize,
+    height: usize,
+    around_px: f64,
+    radius_px: usize,
+) -> Result<Option<f64>> {
+    let n_pixels = width.checked_mul(height).ok_or(Error::InvalidParameter {
+        name: "width × height",
+        value: width as f64 * height as f64,
+        reason: "overflows usize",
+    })?;
+    for (what, labels) in [
+        ("left label image (width × height)", left_labels),
+        ("right label image (width × height)", right_labels),
+    ] {
+        if labels.len() != n_pixels {
+            return Err(Error::DimensionMismatch {
+                what,
+                expected: n_pixels,
+                got: labels.len(),
+            });
+        }
+    }
+    for (name, (x0, y0, x1, y1)) in [("left_bbox", left_bbox), ("right_bbox", right_bbox)] {
+        let bad = if x1 >= width || x0 > x1 {
+            Some(x1)
+        } else if y1 >= height || y0 > y1 {
+            Some(y1)
+        } else {
+            None
+        };
+        if let Some(v) = bad {
+            return Err(Error::InvalidParameter {
+                name,
+                value: v as f64,
+                reason: "the box must satisfy x0 <= x1 < width and y0 <= y1 < height",
+            });
+        }
+    }
+    if !(around_px.is_finite() && around_px.abs() <= (width + height) as f64) {
+        return Err(Error::InvalidParameter {
+            name: "around_px",
+            value: around_px,
+            reason: "must be finite and within the image's width + height",
+        });
+    }
+    if radius_px > MAX_DISPARITY_SEARCH_PX {
+        return Err(Error::InvalidParameter {
+            name: "radius_px",
+            value: radius_px as f64,
+            reason: "must be at most MAX_DISPARITY_SEARCH_PX (64)",
+        });
+    }
+    let (y0, y1) = (left_bbox.1.min(right_bbox.1), left_bbox.3.max(right_bbox.3));
+    let r = radius_px as i64;
+    let first = around_px.round() as i64 - r;
+    let cost = |d: i64| -> u64 {
+        // Left columns covered by the left box or the right box shifted by d.
+        let lo = (left_bbox.0 as i64).min(right_bbox.0 as i64 + d).max(0);
+        let hi = (left_bbox.2 as i64)
+            .max(right_bbox.2 as i64 + d)
+            .min(width as i64 - 1);
+        let mut n = 0;
+        for y in y0..=y1 {
+            let row = y * width;
+            for x in lo..=hi {
+                let in_left = left_labels[row + x as usize] == left_label;
+                let xr = x - d;
+                let in_right = (0..width as i64).contains(&xr)
+                    && right_labels[row + xr as usize] == right_label;
+                n += u64::from(in_left != in_right);
+            }
+            for xr in right_bbox.0..=right_bbox.2 {
+                let x = xr as i64 + d;
+                if !(0..width as i64).contains(&x) && right_labels[row + xr] == right_label {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    let mut costs = [0u64; 2 * MAX_DISPARITY_SEARCH_PX + 1];
+    let costs = &mut costs[..2 * radius_px + 1];
+    for (k, c) in costs.iter_mut().enumerate() {
+        *c = cost(first + k as i64);
+    }
+    // The first minimum and the run of equal costs that follows it.
+    let best = costs.iter().copied().min().unwrap_or(u64::MAX);
+    let Some(lo) = costs.iter().position(|&c| c == best) else {
+        return Ok(None);
+    };
+    let hi = lo + costs[lo..].iter().take_while(|&&c| c == best).count() - 1;
+    if lo == 0 || hi == costs.len() - 1 {
+        return Ok(None); // at an end of the range
+    }
+    let at = |k: usize| first as f64 + k as f64;
+    if hi > lo {
+        return Ok(Some(0.5 * (at(lo) + at(hi))));
+    }
+    // A strict minimum: both neighbours are larger.
+    let (cm, cp) = (costs[lo - 1], costs[lo + 1]);
+    let rise = cm.max(cp) - best;
+    Ok(Some(at(lo) + (cm as f64 - cp as f64) / (2.0 * rise as f64)))
+}
+
 // ---------------------------------------------------------------------------------------
 // The stereo pipeline
 // ---------------------------------------------------------------------------------------
@@ -1504,6 +1680,17 @@ pub struct StereoBlobParams {
     /// nearest its expected position within this distance (and the person prior).
     /// Default 0.2 m.
     pub expected_gate_m: f64,
+    /// Search radius (px, at most [`MAX_DISPARITY_SEARCH_PX`]) of
+    /// [`silhouette_disparity`] around the centroid disparity of a pair of tracks that
+    /// are both measured (default 3: the centroids were at most about 1 px off on the
+    /// demo's scenes). The pair's depth then comes from the silhouettes' disparity. The
+    /// centroids are triangulated, as the paper does, with `0`; for pairs with a
+    /// predicted or merged track; on a rig that is not
+    /// [`StereoRig::is_rectified`]; for blobs given to
+    /// [`StereoBlobTracker::update_blobs`] without their label images; and where the
+    /// search finds no minimum inside its range or the point falls outside
+    /// [`StereoMatchParams::depth_range_m`].
+    pub disparity_search_px: usize,
 }
 
 impl Default for StereoBlobParams {
@@ -1519,6 +1706,7 @@ impl Default for StereoBlobParams {
             release_after_frames: 4,
             person: PersonPrior::default(),
             expected_gate_m: 0.2,
+            disparity_search_px: 3,
         }
     }
 }
@@ -1529,6 +1717,13 @@ impl StereoBlobParams {
     pub fn check(&self) -> Result<()> {
         self.tracker.check()?;
         self.stereo.check()?;
+        if self.disparity_search_px > MAX_DISPARITY_SEARCH_PX {
+            return Err(Error::InvalidParameter {
+                name: "disparity_search_px",
+                value: self.disparity_search_px as f64,
+                reason: "must be at most MAX_DISPARITY_SEARCH_PX (64)",
+            });
+        }
         if !(self.reacquire_gate_m.is_finite() && self.reacquire_gate_m >= 0.0) {
             return Err(Error::InvalidParameter {
                 name: "reacquire_gate_m",
@@ -1622,6 +1817,10 @@ pub struct StereoPair {
     /// Whether either track is predicted or merged in this frame (its centroid comes
     /// from the motion model, so the disparity, and the depth, are unreliable).
     pub predicted: bool,
+    /// The disparity of [`silhouette_disparity`] (px) when the point comes from it
+    /// (see [`StereoBlobParams::disparity_search_px`]); `None`: triangulated from the
+    /// centroids.
+    pub silhouette_disparity: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -1773,6 +1972,12 @@ pub struct StereoBlobTracker {
     ids_right: Vec<u64>,
     pred_left: Vec<bool>,
     pred_right: Vec<bool>,
+    /// This frame's blob index of each usable measured track (`None`: predicted or
+    /// merged).
+    blob_left: Vec<Option<usize>>,
+    blob_right: Vec<Option<usize>>,
+    /// [`StereoRig::is_rectified`] of the rig.
+    rectified: bool,
     pairs: Vec<StereoPair>,
     roles: [RoleSlot; 3],
     positions: [Option<Point3<f64>>; 3],
@@ -1785,6 +1990,7 @@ impl StereoBlobTracker {
     pub fn new(rig: StereoRig, params: StereoBlobParams) -> Result<Self> {
         params.check()?;
         Ok(StereoBlobTracker {
+            rectified: rig.is_rectified(),
             rig,
             params,
             extract_left: BlobExtractor::new(),
@@ -1797,6 +2003,8 @@ impl StereoBlobTracker {
             ids_right: Vec::new(),
             pred_left: Vec::new(),
             pred_right: Vec::new(),
+            blob_left: Vec::new(),
+            blob_right: Vec::new(),
             pairs: Vec::new(),
             roles: [RoleSlot::default(); 3],
             positions: [None; 3],
@@ -1899,7 +2107,10 @@ impl StereoBlobTracker {
         done_r?;
         self.track_left.update(self.extract_left.blobs())?;
         self.track_right.update(self.extract_right.blobs())?;
-        self.after_tracking(left_foreground.map(|fg| ShirtMask { fg, width, height }))
+        self.after_tracking(
+            left_foreground.map(|fg| ShirtMask { fg, width, height }),
+            true,
+        )
     }
 
     /// One frame from already extracted blobs of each view.
@@ -1924,11 +2135,17 @@ impl StereoBlobTracker {
         }
         self.track_left.update(left)?;
         self.track_right.update(right)?;
-        self.after_tracking(None)
+        self.after_tracking(None, false)
     }
 
-    /// Stereo matching, triangulation and identity after both trackers have advanced.
-    fn after_tracking(&mut self, shirt: Option<ShirtMask<'_>>) -> Result<[Option<Point3<f64>>; 3]> {
+    /// Stereo matching, triangulation and identity after both trackers have advanced;
+    /// `labels`: the extractors hold this frame's label images (for
+    /// [`silhouette_disparity`]).
+    fn after_tracking(
+        &mut self,
+        shirt: Option<ShirtMask<'_>>,
+        labels: bool,
+    ) -> Result<[Option<Point3<f64>>; 3]> {
         let (use_predicted, max_predicted) =
             (self.params.use_predicted, self.params.max_predicted_frames);
         let usable = |t: &&Track| match t.state {
@@ -1939,18 +2156,24 @@ impl StereoBlobTracker {
         self.obs_left.clear();
         self.ids_left.clear();
         self.pred_left.clear();
+        self.blob_left.clear();
         for t in self.track_left.tracks().iter().filter(usable) {
             self.obs_left.push(t.observation());
             self.ids_left.push(t.id);
             self.pred_left.push(t.is_predicted());
+            self.blob_left
+                .push(t.blob.filter(|_| t.state == TrackState::Measured));
         }
         self.obs_right.clear();
         self.ids_right.clear();
         self.pred_right.clear();
+        self.blob_right.clear();
         for t in self.track_right.tracks().iter().filter(usable) {
             self.obs_right.push(t.observation());
             self.ids_right.push(t.id);
             self.pred_right.push(t.is_predicted());
+            self.blob_right
+                .push(t.blob.filter(|_| t.state == TrackState::Measured));
         }
         let matches = match_stereo(
             &self.obs_left,
@@ -1963,8 +2186,22 @@ impl StereoBlobTracker {
             let (l, r) = (self.obs_left[a], self.obs_right[b]);
             let predicted = self.pred_left.get(a).copied().unwrap_or(true)
                 || self.pred_right.get(b).copied().unwrap_or(true);
-            // The gate of `stereo_cost` triangulated this pair already.
-            if let Ok(point) = triangulate(&self.rig, &l.centroid, &r.centroid) {
+            let refined = if labels && self.rectified && self.params.disparity_search_px > 0 {
+                match (self.blob_left[a], self.blob_right[b]) {
+                    (Some(i), Some(j)) => self.silhouette_point(i, j, &l, &r),
+                    _ => None,
+                }
+            } else {
+                None
+            };
+            // The gate of `stereo_cost` triangulated the centroids already.
+            let found = match refined {
+                Some((point, d)) => Some((point, Some(d))),
+                None => triangulate(&self.rig, &l.centroid, &r.centroid)
+                    .ok()
+                    .map(|point| (point, None)),
+            };
+            if let Some((point, silhouette_disparity)) = found {
                 self.pairs.push(StereoPair {
                     left_id: self.ids_left[a],
                     right_id: self.ids_right[b],
@@ -1972,11 +2209,58 @@ impl StereoBlobTracker {
                     right: r,
                     point,
                     predicted,
+                    silhouette_disparity,
                 });
             }
         }
         self.assign_roles(shirt);
         Ok(self.positions)
+    }
+
+    /// The point of a measured pair (left blob `i`, right blob `j` of this frame,
+    /// observations `l`, `r`) at its silhouettes' disparity `d` on the rectified rig,
+    /// with `(point, d)`: the image position is the mean of the left centroid and the
+    /// right one shifted by `d`. `None` where [`silhouette_disparity`] finds no minimum
+    /// or the point does not triangulate in front of the cameras (the label images
+    /// and boxes are the extractors' own, so its errors cannot occur).
+    fn silhouette_point(
+        &self,
+        i: usize,
+        j: usize,
+        l: &BlobObservation,
+        r: &BlobObservation,
+    ) -> Option<(Point3<f64>, f64)> {
+        let (ex_l, ex_r) = (&self.extract_left, &self.extract_right);
+        // A track measured from a merged blob it dominates matches the whole blob: the
+        // partners' pixels (at most `merge_dominance` of its area, a still patch of the
+        // background, say) add to nearly every shift's cost alike, where its centroid
+        // "minus the partners" rests on their predicted positions. On the demo's
+        // calibration scenes leaving such pairs to the centroids put a pointing hand
+        // 11 cm off in depth for a whole hold.
+        let (bl, br) = (ex_l.blobs().get(i)?, ex_r.blobs().get(j)?);
+        let (width, height) = ex_l.size();
+        // Labels are `k + 1` for blob `k` ([`BlobExtractor::labels`]).
+        let d = silhouette_disparity(
+            ex_l.labels(),
+            i as u32 + 1,
+            bl.bbox,
+            ex_r.labels(),
+            j as u32 + 1,
+            br.bbox,
+            width,
+            height,
+            l.centroid.x - r.centroid.x,
+            self.params.disparity_search_px,
+        )
+        .ok()
+        .flatten()
+        .filter(|&d| d > 0.0)?;
+        let x = 0.5 * (l.centroid.x + r.centroid.x + d);
+        let y = 0.5 * (l.centroid.y + r.centroid.y);
+        let point = triangulate(&self.rig, &Point2::new(x, y), &Point2::new(x - d, y)).ok()?;
+        let range = (point - self.rig.left().centre()).norm();
+        let (near, far) = self.params.stereo.depth_range_m;
+        (range >= near && range <= far).then_some((point, d))
     }
 
     fn assign_roles(&mut self, shirt: Option<ShirtMask<'_>>) {

@@ -6,9 +6,9 @@
 
 use approx::assert_relative_eq;
 use mocap_pf::blobs::{
-    assign_head_and_hands, assign_head_and_hands_with, match_stereo, triangulate, Blob,
-    BlobExtractor, BlobObservation, BlobParams, BlobTracker, BodyPart, PersonPrior,
-    StereoBlobParams, StereoBlobTracker, StereoMatchParams, TrackState, TrackerParams,
+    assign_head_and_hands, assign_head_and_hands_with, match_stereo, silhouette_disparity,
+    triangulate, Blob, BlobExtractor, BlobObservation, BlobParams, BlobTracker, BodyPart,
+    PersonPrior, StereoBlobParams, StereoBlobTracker, StereoMatchParams, TrackState, TrackerParams,
 };
 use mocap_pf::Error;
 use nalgebra::{Isometry3, Point2, Point3, Translation3, UnitQuaternion, Vector2};
@@ -759,6 +759,241 @@ fn bad_pipeline_input_is_rejected() {
     let err = st.update_masks(&m, &m, 320, 240).unwrap_err();
     assert!(matches!(err, Error::DimensionMismatch { .. }), "{err}");
     assert_eq!(st.positions(), [None; 3]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Silhouette disparity
+// ---------------------------------------------------------------------------------------
+
+/// The one blob of `mask` (320 × 240): labels, label, box, centroid.
+fn one_blob(
+    ex: &mut BlobExtractor,
+    mask: &[u8],
+) -> (Vec<u32>, u32, (usize, usize, usize, usize), f64) {
+    let blobs = ex.extract(mask, 320, 240, &BlobParams::default()).unwrap();
+    assert_eq!(blobs.len(), 1);
+    let (bbox, cx) = (blobs[0].bbox, blobs[0].centroid.x);
+    (ex.labels().to_vec(), 1, bbox, cx)
+}
+
+#[test]
+fn silhouette_disparity_recovers_sub_pixel_shifts_of_a_disc() {
+    let mut ex = BlobExtractor::new();
+    for d in [7.0, 7.25, 7.4, 7.5, 7.8, 12.6] {
+        let (l, ll, lb, _) = one_blob(&mut ex, &disc_mask(320, 240, &[(60.3, 40.2, 9.0)]));
+        let (r, rl, rb, _) = one_blob(&mut ex, &disc_mask(320, 240, &[(60.3 - d, 40.2, 9.0)]));
+        // Started 1.6 px off, as a centroid of the earlier kind might be.
+        let got = silhouette_disparity(&l, ll, lb, &r, rl, rb, 320, 240, d - 1.6, 3)
+            .unwrap()
+            .unwrap();
+        // A rasterised disc's symmetric difference is V-shaped only up to its
+        // staircase edge; measured: at most 0.06 px off.
+        assert!((got - d).abs() < 0.15, "shift {d}: got {got}");
+    }
+}
+
+#[test]
+fn silhouette_disparity_outside_the_search_range_is_none() {
+    let mut ex = BlobExtractor::new();
+    let (l, ll, lb, _) = one_blob(&mut ex, &disc_mask(320, 240, &[(60.0, 40.0, 9.0)]));
+    let (r, rl, rb, _) = one_blob(&mut ex, &disc_mask(320, 240, &[(50.0, 40.0, 9.0)]));
+    let at = |around: f64, radius: usize| {
+        silhouette_disparity(&l, ll, lb, &r, rl, rb, 320, 240, around, radius).unwrap()
+    };
+    assert_eq!(at(10.0, 2), Some(10.0));
+    // Shifts 6..=8, 4..=8 and 12..=16: the best of each is its end nearest 10.
+    assert_eq!(at(6.5, 1), None);
+    assert_eq!(at(6.0, 2), None);
+    assert_eq!(at(14.0, 2), None);
+    // Radius 0: one shift, no neighbours.
+    assert_eq!(at(10.0, 0), None);
+}
+
+/// A silhouette narrower than the other in every row fits anywhere inside it: a
+/// 10 px wide square (columns 50–59) against a 6 px wide bar (42–47) agrees equally
+/// well at shifts 8–12, whose middle is the disparity of their centres (54.5 − 44.5).
+#[test]
+fn a_silhouette_inside_a_wider_one_gives_the_middle_of_the_tie() {
+    let rect = |x0: usize, x1: usize| {
+        let mut m = vec![0u8; 320 * 240];
+        for y in 30..40 {
+            for x in x0..=x1 {
+                m[y * 320 + x] = 1;
+            }
+        }
+        m
+    };
+    let mut ex = BlobExtractor::new();
+    let (l, ll, lb, _) = one_blob(&mut ex, &rect(50, 59));
+    let (r, rl, rb, _) = one_blob(&mut ex, &rect(42, 47));
+    let at = |radius: usize| {
+        silhouette_disparity(&l, ll, lb, &r, rl, rb, 320, 240, 10.0, radius).unwrap()
+    };
+    assert_eq!(at(3), Some(10.0));
+    // Shifts 8..=12: the tie runs into both ends.
+    assert_eq!(at(2), None);
+}
+
+#[test]
+fn bad_silhouette_disparity_input_is_rejected() {
+    let mut ex = BlobExtractor::new();
+    let (l, ll, lb, _) = one_blob(&mut ex, &disc_mask(320, 240, &[(60.0, 40.0, 9.0)]));
+    let err = silhouette_disparity(&l[1..], ll, lb, &l, ll, lb, 320, 240, 0.0, 2).unwrap_err();
+    assert!(
+        matches!(err, Error::DimensionMismatch { got, .. } if got == 320 * 240 - 1),
+        "{err}"
+    );
+    let err =
+        silhouette_disparity(&l, ll, (10, 5, 320, 9), &l, ll, lb, 320, 240, 0.0, 2).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::InvalidParameter {
+                name: "left_bbox",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let err =
+        silhouette_disparity(&l, ll, lb, &l, ll, (10, 9, 12, 5), 320, 240, 0.0, 2).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::InvalidParameter {
+                name: "right_bbox",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    for bad in [f64::NAN, f64::INFINITY, 1e6] {
+        let err = silhouette_disparity(&l, ll, lb, &l, ll, lb, 320, 240, bad, 2).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::InvalidParameter {
+                    name: "around_px",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+    }
+    let err = silhouette_disparity(&l, ll, lb, &l, ll, lb, 320, 240, 0.0, 65).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::InvalidParameter {
+                name: "radius_px",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let bad = StereoBlobParams {
+        disparity_search_px: 65,
+        ..StereoBlobParams::default()
+    };
+    let err = StereoBlobTracker::new(rectified_rig(), bad).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::InvalidParameter {
+                name: "disparity_search_px",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+/// The still person's masks, with a strip of skin 2 px wide and 14 px tall seen by the
+/// left camera only, against the right hand's disc on its left side (as a thumb or a
+/// rim that one view sees and the other does not).
+fn masks_with_a_strip_left_of_the_right_hand(rig: &StereoRig) -> (Vec<u8>, Vec<u8>) {
+    let s = still_person();
+    let mut l = render(rig.left(), &s, &[]);
+    let (cx, cy, r) = discs_in(rig.left(), &s)[1];
+    let x1 = (cx - r).ceil() as usize; // the disc's leftmost column
+    for y in (cy - 7.0).round() as usize..(cy + 7.0).round() as usize {
+        for x in x1 - 2..x1 {
+            l[y * 320 + x] = 1;
+        }
+    }
+    (l, render(rig.right(), &s, &[]))
+}
+
+#[test]
+fn a_strip_seen_in_one_view_moves_the_centroids_depth_not_the_silhouettes() {
+    let rig = rectified_rig();
+    let truth = still_person()[1].0;
+    let (l, r) = masks_with_a_strip_left_of_the_right_hand(&rig);
+    let run = |search: usize| {
+        let params = StereoBlobParams {
+            disparity_search_px: search,
+            ..StereoBlobParams::default()
+        };
+        let mut st = StereoBlobTracker::new(rig.clone(), params).unwrap();
+        let mut p = None;
+        for _ in 0..3 {
+            p = st.update_masks(&l, &r, 320, 240).unwrap()[BodyPart::RightHand.index()];
+        }
+        let ids = st.part_track_ids()[BodyPart::RightHand.index()];
+        let pair = st
+            .pairs()
+            .iter()
+            .find(|q| Some((q.left_id, q.right_id)) == ids)
+            .copied()
+            .unwrap();
+        (p.unwrap(), pair.silhouette_disparity)
+    };
+    // The centroids (the paper's triangulation): the strip (28 px against the disc's
+    // 360) pulls the left centroid about 0.9 px left, 0.059 m of depth per pixel at
+    // 1.4 m. Measured: 5.5 cm off.
+    let (centroids, none) = run(0);
+    assert_eq!(none, None);
+    let e0 = (centroids - truth).norm();
+    assert!(e0 > 0.03, "centroids {e0} m off");
+    // The silhouettes: the strip costs every shift alike except where the shifted
+    // right disc covers part of it. Measured: 0.7 cm off.
+    let (silhouettes, d) = run(3);
+    let e = (silhouettes - truth).norm();
+    assert!(d.is_some());
+    assert!(
+        e < 0.015 && e < 0.4 * e0,
+        "silhouettes {e} m off, centroids {e0} m"
+    );
+}
+
+#[test]
+fn without_a_rectified_rig_or_label_images_the_centroids_are_triangulated() {
+    let rig = verged_rig();
+    let s = still_person();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
+    for _ in 0..3 {
+        st.update_masks(&l, &r, 320, 240).unwrap();
+    }
+    assert!(!st.pairs().is_empty());
+    assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_none()));
+    // On the rectified rig every measured pair of the same person has one.
+    let rig = rectified_rig();
+    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
+    let mut st = StereoBlobTracker::new(rig, StereoBlobParams::default()).unwrap();
+    for _ in 0..3 {
+        st.update_masks(&l, &r, 320, 240).unwrap();
+    }
+    assert!(!st.pairs().is_empty());
+    assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_some()));
+    // Blobs without their label images (the extractors' are of the last masks).
+    let (bl, br) = (
+        st.left_extractor().blobs().to_vec(),
+        st.right_extractor().blobs().to_vec(),
+    );
+    st.update_blobs(&bl, &br).unwrap();
+    assert!(!st.pairs().is_empty());
+    assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_none()));
 }
 
 #[test]
@@ -2051,4 +2286,54 @@ fn during_a_merge_a_part_takes_its_range_from_the_expected_position() {
         held_at_expected >= 5 && held_at_last[0] >= 5 && held_at_last[2] >= 10,
         "{held_at_expected} frames held at the expected range, {held_at_last:?} at the last"
     );
+}
+
+/// A hand (r = 5 px) moving at (3, −3) px/frame comes over a small still patch of the
+/// background (r = 2.9 px at (60, 55)) and merges with it; then it turns (to (3, 2)
+/// px/frame) and shrinks (r = 4 px: it turns its back to the cameras) while its sleeve
+/// hides the patch (from frame 14). The hand's prediction leaves the blob's box, and
+/// the patch's track, held inside the merged blob, is nearer the blob and takes it: a
+/// sticky merge of one track. It ends once the blob's box has moved off the patch, and
+/// the hand's blob gets a track of its own. Before, the patch's track was held at the
+/// box's edge, dragged along with the hand's blob for good, and no track was born for
+/// the hand (an oac-demo scene lost the right hand this way for 376 frames).
+#[test]
+fn a_blob_that_moves_off_a_lone_merged_track_is_not_its_detection() {
+    let hand = |t: usize| {
+        let t = t as f64;
+        if t <= 13.0 {
+            Point2::new(20.0 + 3.0 * t, 95.0 - 3.0 * t)
+        } else {
+            Point2::new(59.0 + 3.0 * (t - 13.0), 56.0 + 2.0 * (t - 13.0))
+        }
+    };
+    let patch = (60.0, 55.0, 2.9);
+    let mut ex = BlobExtractor::new();
+    let mut tr = BlobTracker::new(TrackerParams::default()).unwrap();
+    let mut merged = Vec::new();
+    for t in 0..30 {
+        let h = hand(t);
+        let mut discs = vec![(h.x, h.y, if t <= 13 { 5.0 } else { 4.0 })];
+        if t <= 13 {
+            discs.push(patch);
+        }
+        let blobs = blobs_of(&mut ex, &discs);
+        tr.update(&blobs).unwrap();
+        if tr.tracks().iter().any(|k| k.state == TrackState::Merged) {
+            merged.push(t);
+        }
+        if t >= 16 {
+            // The blob is one disc: its centroid is the disc's centre.
+            assert!(
+                tr.tracks()
+                    .iter()
+                    .any(|k| k.state == TrackState::Measured && (k.position - h).norm() < 1e-9),
+                "frame {t}: no track measured at the hand {h}: {:?}",
+                tr.tracks()
+            );
+        }
+    }
+    // The merge while the patch is in the hand's blob (to frame 13), held while the
+    // blob's box still contains the patch (frames 14 and 15), none after.
+    assert_eq!(merged, vec![12, 13, 14, 15]);
 }
