@@ -17,8 +17,11 @@ fn a_person_points_and_the_robot_reaches_there() {
         },
         ..DemoConfig::default()
     };
-    // Two rounds of the 3 × 3 raster instead of six (the test's time).
-    config.recognizer.train_repetitions = 2;
+    // Three rounds of the 3 × 3 raster instead of six (the test's time). With two, one
+    // movement of this scene was reported 12 frames before the hand came to rest, 15 cm
+    // off (on the calibration scenes 11–25: 5.4 cm mean and a false detection with two
+    // rounds, 4.6 cm with three, 4.3 cm with six).
+    config.recognizer.train_repetitions = 3;
     let demo = Demo::train(&config).unwrap();
     let events = [
         PointingEvent {
@@ -49,15 +52,14 @@ fn a_person_points_and_the_robot_reaches_there() {
     assert!(o.false_detections.is_empty(), "{:?}", run.detections);
     assert_eq!(reported.len(), 2);
     // The position from tracked data: within 10 cm (the region is 80 × 30 cm; the full
-    // run, with three times the training data, reaches 5.5 cm mean over six events;
-    // measured here: 11.8 and 4.3 cm, the first a confusion in depth, along the
-    // cameras' axis).
+    // run, with twice the training data, reaches 5.1 cm mean over six events; measured
+    // here: 5.1 and 11.7 cm, the second reported 4 frames before the hand came to rest).
     let err = o.position_err_mean_m().unwrap();
     assert!(err < 0.10, "position error {err} m: {o:?}");
     // Reported around the hand's coming to rest, well before the arm is lowered.
     for e in &o.events {
         let delay = e.delay_frames.unwrap();
-        assert!((-10..=15).contains(&delay), "delay {delay}");
+        assert!((-10..=15).contains(&delay), "delay {delay}: {o:?}");
     }
     // The robot ends its synthesised reach at the recovered position.
     assert_eq!(run.moves.len(), 2);

@@ -134,14 +134,18 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         rows,
     };
 
-    let mut wrist: Vec<f64> = run
-        .tracked
-        .iter()
-        .skip(config.recognizer.warmup_frames)
-        .map(|f| (f.wrist - f.true_wrist).norm())
-        .collect();
-    wrist.sort_by(f64::total_cmp);
-    let wrist_median = wrist.get(wrist.len() / 2).copied().unwrap_or(f64::NAN);
+    let median_after_warmup = |err: &dyn Fn(&oac_demo::TrackedFrame) -> f64| {
+        let mut e: Vec<f64> = run
+            .tracked
+            .iter()
+            .skip(config.recognizer.warmup_frames)
+            .map(err)
+            .collect();
+        e.sort_by(f64::total_cmp);
+        e.get(e.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    let wrist_median = median_after_warmup(&|f| (f.wrist - f.true_wrist).norm());
+    let palm_median = median_after_warmup(&|f| (f.palm - f.true_palm).norm());
     let n = run.scene.len() as f64;
     let mut metrics = BTreeMap::new();
     metrics.insert(
@@ -199,6 +203,10 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         metric(100.0 * wrist_median, "cm", Better::Lower, 1.0, true),
     );
     metrics.insert(
+        "tracked_palm_err_median_cm".into(),
+        metric(100.0 * palm_median, "cm", Better::Lower, 1.0, true),
+    );
+    metrics.insert(
         "pipeline_fps".into(),
         metric(run.pipeline_fps(), "frames/s", Better::Higher, 0.0, false),
     );
@@ -223,7 +231,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "recognizer": config.recognizer,
         "training_seed": config.training_seed,
         "training_movements": 9 * config.recognizer.train_repetitions,
-        "calibration_scenes": "seeds 11-15 (examples/calibrate.rs), not the test scene",
+        "calibration_scenes": "seeds 11-15 (examples/calibrate.rs: the settings), 11-25 (checked after mocap-pf's fixes); validation 36-45; not the test scene",
         "robot_examples": demo.library().len(),
         "train_s": train_s,
         "mcap": mcap.strip_prefix(&ctx.root).unwrap_or(&mcap).display().to_string(),
@@ -234,7 +242,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "Nothing downstream of the cameras sees the truth: the person is tracked from the rendered images, the PHMM is trained on a tracked training scene of its own seed, and the threshold and the detector's timing were chosen on five further training scenes (seeds 11-15).".into(),
         "pipeline_fps counts tracking, recognition and the robot's planning, not the rendering (the cameras' part); rendering_fps is given apart.".into(),
         "The robot's final distance is that of the synthesised movement's last palm position (forward kinematics) from the recovered position's grasp point.".into(),
-        "Pointing at table positions next to the resting hand (small u, large v) moves the wrist by only about 5 cm; those movements score lowest (ratio 6-8 per frame on the calibration scenes 11-15, idle windows up to 2.5).".into(),
+        "Pointing at table positions next to the resting hand (small u, large v) moves the wrist by only about 5 cm; those movements score lowest (ratio 6-15 per frame on the calibration scenes 11-25, the other movements 20-190; idle windows up to 2.3).".into(),
     ];
     Ok(Report {
         paper: "demo".into(),

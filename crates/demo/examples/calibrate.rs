@@ -11,10 +11,11 @@
 //! Set `OAC_DEMO_CACHE=<dir>` to keep the tracked frames between runs; for sweeps,
 //! `WINDOW`, `HOLD`, `FLOOR`, `STATES`, `DMAX`, `LAG`, `GAIN`, `SETTLE`, `REFRACTORY`,
 //! `WARMUP`, `TREPS`, `RASTER` and `PARTICLES` override the settings, and `MOCAP=1`
-//! trains on motion capture instead. `FEAT=palm|blob|true|truepalm` feeds the
-//! recogniser (training and scenes) the tracked palm, the palm's skin blob, the true
-//! elbow and wrist, or the true elbow and palm in place of the tracked elbow and wrist
-//! (what a better tracker would give). `DIAG=1` prints per detection the
+//! trains on motion capture instead. `HAND=wrist|palm` chooses the hand's point
+//! ([`oac_demo::HandPoint`]). `FEAT=blob|true` feeds the recogniser (training and
+//! scenes) the palm's triangulated skin blob in place of the tracked palm (so with
+//! `HAND=palm` only), or the true elbow, wrist and palm in place of the tracked ones
+//! (what a perfect tracker would give). `DIAG=1` prints per detection the
 //! log-likelihood at the true and the recovered parameter and the maximum of a 41 × 41
 //! scan, and the recognised parameter frame by frame around the hold. `POSWIN=w`
 //! (with `POSDMAX`, `POSSTATES`) also trains a second PHMM on `w`-frame windows and
@@ -49,6 +50,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     rp.warmup_frames = env("WARMUP").unwrap_or(rp.warmup_frames);
     rp.displacement_gain = env("GAIN").unwrap_or(rp.displacement_gain);
     rp.durations.1 = env("DMAX").unwrap_or(rp.durations.1);
+    match std::env::var("HAND").as_deref() {
+        Ok("wrist") => rp.hand = oac_demo::HandPoint::Wrist,
+        Ok("palm") => rp.hand = oac_demo::HandPoint::Palm,
+        Ok(other) => return Err(format!("HAND={other}: wrist or palm").into()),
+        Err(_) => {}
+    }
     let generator = Generator::new(generator_params())?;
     let params = SceneParams::default();
     let mut setup = TrackerSetup::new(&params);
@@ -96,7 +103,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for seed in first..first + n {
         let scene = Scene::build(&generator, &random_events(4, seed), &params, seed)?;
         let frames = substitute(tracked_frames(&scene, &generator, &setup, seed, 0)?);
-        let features: Vec<[f64; 6]> = frames.iter().map(oac_demo::tracked_features).collect();
+        let features: Vec<[f64; 6]> = frames
+            .iter()
+            .map(|f| oac_demo::tracked_features(f, rp.hand))
+            .collect();
         let scores = recognizer.scores(&features)?;
         let ratio =
             |k: usize| scores[k].map_or(f64::NEG_INFINITY, |s| s.log_ratio_per_frame(rp.window));
@@ -300,16 +310,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// `frames` with the recogniser's inputs (the tracked elbow and wrist) replaced as
-/// `FEAT` says.
+/// `frames` with the recogniser's inputs (the tracked elbow, wrist and palm) replaced
+/// as `FEAT` says.
 fn substitute(mut frames: Vec<TrackedFrame>) -> Vec<TrackedFrame> {
     let feat = std::env::var("FEAT").unwrap_or_default();
     for f in &mut frames {
         match feat.as_str() {
-            "palm" => f.wrist = f.palm,
-            "blob" => f.wrist = f.palm_blob.unwrap_or(f.palm),
-            "true" => (f.elbow, f.wrist) = (f.true_elbow, f.true_wrist),
-            "truepalm" => (f.elbow, f.wrist) = (f.true_elbow, f.true_palm),
+            "blob" => f.palm = f.palm_blob.unwrap_or(f.palm),
+            "true" => {
+                (f.elbow, f.wrist, f.palm) = (f.true_elbow, f.true_wrist, f.true_palm);
+            }
             _ => {}
         }
     }

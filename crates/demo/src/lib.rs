@@ -15,8 +15,8 @@ pub use pipeline::{
     RobotMove, ROBOT_REGION,
 };
 pub use recognize::{
-    tracked_features, Detection, Detector, Features, PointingRecognizer, RecognizerParams,
-    WindowScore,
+    point_track, tracked_features, Detection, Detector, Features, HandPoint, PointingRecognizer,
+    RecognizerParams, WindowScore,
 };
 pub use robot::{example_movement, grasp_point, Reach, ReachLibrary, RobotParams};
 pub use scene::{generator_params, random_events, EventTruth, PointingEvent, Scene, SceneParams};

@@ -6,7 +6,7 @@
 //! | `/camera/left/image`, `/camera/right/image` | `foxglove.RawImage` (`rgb8`) | the cameras' images, every [`McapLog::new`]`(…, image_every)`-th frame |
 //! | `/tracked/skeleton` | `oac.MarkerFrame` | the tracker model's points (joints, hands, head; world, m) |
 //! | `/tracked/joint_states` | `oac.TrajectorySample` | the tracker's configuration (channel names: its DOF) |
-//! | `/tracked/arm` | `oac.MarkerFrame` | the tracked right elbow and wrist, and their truth (`true_*`) |
+//! | `/tracked/arm` | `oac.MarkerFrame` | the tracked right elbow, wrist and palm, and their truth (`true_*`) |
 //! | `/recognition/score` | `oac.TrajectorySample` | per frame: log-likelihood ratio per frame, recognised `u`, `v` |
 //! | `/detections` | `oac_demo.Detection` | each detection when reported: frames, recovered `(u, v)` and table point |
 //! | `/truth/events` | `oac_demo.PointingTruth` | each pointing movement at its rest frame: table point, frames |
@@ -148,9 +148,16 @@ impl McapLog {
             right: Vec::new(),
             skeleton: MarkerSet::new(names)?,
             arm: MarkerSet::new(
-                ["elbow", "wrist", "true_elbow", "true_wrist"]
-                    .map(String::from)
-                    .to_vec(),
+                [
+                    "elbow",
+                    "wrist",
+                    "palm",
+                    "true_elbow",
+                    "true_wrist",
+                    "true_palm",
+                ]
+                .map(String::from)
+                .to_vec(),
             )?,
         })
     }
@@ -195,8 +202,10 @@ impl McapLog {
             &[
                 Some(a.elbow),
                 Some(a.wrist),
+                Some(a.palm),
                 Some(a.true_elbow),
                 Some(a.true_wrist),
+                Some(a.true_palm),
             ],
         )?;
         Ok(())

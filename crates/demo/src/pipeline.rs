@@ -173,7 +173,7 @@ pub struct FrameRecord<'a> {
     pub right: &'a RgbImage,
     /// The tracker's output.
     pub output: &'a FrameOutput,
-    /// The tracked elbow and wrist (and their truth).
+    /// The tracked elbow, wrist and palm (and their truth).
     pub tracked: &'a TrackedFrame,
     /// The recogniser's score of the window ending here.
     pub score: Option<&'a WindowScore>,
@@ -186,7 +186,7 @@ pub struct FrameRecord<'a> {
 pub struct DemoRun {
     /// The scene (with its truth).
     pub scene: Scene,
-    /// Per frame, the tracked elbow and wrist and their truth.
+    /// Per frame, the tracked elbow, wrist and palm and their truth.
     pub tracked: Vec<TrackedFrame>,
     /// Per frame, the tracker's configuration estimate.
     pub estimates: Vec<Vec<f64>>,
@@ -392,7 +392,7 @@ impl Demo {
             seed,
             |k, left, right, output, frame| {
                 let t = Instant::now();
-                features.push(tracked_features(frame));
+                features.push(tracked_features(frame, recognizer.params().hand));
                 let score = recognizer.score_at(&features, k)?;
                 let closed = detector.push(recognizer, k, score.as_ref());
                 scores.push(score);

@@ -4,9 +4,12 @@
 //! window of the elbow and wrist positions, which is recognized as pointing by simple
 //! thresholding"). The design and its calibration: `docs/demo.md`.
 //!
-//! **Observations** of a frame: the right elbow and wrist (world, m) and the wrist's
+//! **Observations** of a frame: the right elbow and hand (world, m) and the hand's
 //! displacement `g · (w_t − w_{t−lag})` ([`RecognizerParams::lag`],
-//! [`RecognizerParams::displacement_gain`]): 9-D. A window of
+//! [`RecognizerParams::displacement_gain`]): 9-D. The hand is the paper's wrist by
+//! default; [`HandPoint::Palm`] takes the palm instead, which the tracker gets closer
+//! (1–3 cm in the holds, the wrist 7–8 cm: its model locks the wrist joints that the
+//! person flexes to point) but which recognises no better (`docs/demo.md`). A window of
 //! [`RecognizerParams::window`] frames needs `window + lag` tracked frames
 //! ([`PointingRecognizer::history`]).
 //!
@@ -44,12 +47,35 @@ use phmm::recognize::{ExemplarGrid, RecogParams, Recognition};
 use phmm::{train_exemplar_grid, CovarianceKind, Hmm};
 use serde::{Deserialize, Serialize};
 
+/// The point of the hand whose track the recogniser observes, with the elbow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum HandPoint {
+    /// The wrist (`r_wrist`), as paper 02 §5.4 says ("the elbow and wrist positions",
+    /// from motion capture).
+    Wrist,
+    /// The palm's centre (`r_palm`, mocap-pf's right-hand entity, which its distance
+    /// cue ties to the hand's skin blob).
+    Palm,
+}
+
+impl HandPoint {
+    /// The model point's name (`r_wrist` or `r_palm`).
+    pub fn point_name(self) -> &'static str {
+        match self {
+            HandPoint::Wrist => "r_wrist",
+            HandPoint::Palm => "r_palm",
+        }
+    }
+}
+
 /// Settings of [`PointingRecognizer`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RecognizerParams {
+    /// The hand's point observed with the elbow.
+    pub hand: HandPoint,
     /// Window length (frames).
     pub window: usize,
-    /// Lag (frames) of the wrist's displacement feature `g · (w_t − w_{t−lag})`.
+    /// Lag (frames) of the hand's displacement feature `g · (w_t − w_{t−lag})`.
     pub lag: usize,
     /// Gain `g` of the displacement feature (the σ floor applies to it divided by
     /// `g`).
@@ -79,21 +105,23 @@ pub struct RecognizerParams {
 }
 
 impl Default for RecognizerParams {
-    /// A 12-frame window (0.48 s at 25 Hz: the second half of the reach) ending 2
-    /// frames into the hold; the wrist's displacement over 4 frames with gain 4; 4
-    /// states staying 2–4 frames; 6 recordings per raster position; σ floor 3 cm;
-    /// recognition from frame 60 (2.4 s); reports 3 frames after the run's best, then
-    /// 60 frames (2.4 s) without new detections; threshold 4 per frame.
+    /// The elbow and the wrist; a 12-frame window (0.48 s at 25 Hz: the second half of
+    /// the reach) ending 2 frames into the hold; the wrist's displacement over 4 frames
+    /// with gain 4; 4 states staying 2–4 frames; 6 recordings per raster position; σ
+    /// floor 3 cm; recognition from frame 60 (2.4 s); reports 3 frames after the run's
+    /// best, then 60 frames (2.4 s) without new detections; threshold 4 per frame.
     ///
     /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
     /// scenes of four random events each (seeds 11–15; `cargo run --release -p
-    /// oac-demo --example calibrate -- 11 5`), never on the demo's test scene: there
-    /// idle windows reach 2.5 per frame and the twenty movements peak at 6.1 and more
-    /// (2.7 and 5.2 before mocap-pf's merge fix, when the threshold was set to their
-    /// midpoint, rounded). A shorter refractory time lets the return of the arm (no
-    /// model of its own yet) exceed the threshold.
+    /// oac-demo --example calibrate -- 11 5`), never on the demo's test scene; the
+    /// threshold is the midpoint, rounded, of the idle windows' largest ratio per frame
+    /// and the movements' smallest peak there (2.7 and 5.2 at the time). After
+    /// mocap-pf's later fixes, over the sixty events of scenes 11–25, idle windows
+    /// reach 2.3 and the movements peak at 6.3 and more. A shorter refractory time lets
+    /// the return of the arm (no model of its own yet) exceed the threshold.
     fn default() -> Self {
         Self {
+            hand: HandPoint::Wrist,
             window: 12,
             lag: 4,
             displacement_gain: 4.0,
@@ -230,7 +258,7 @@ pub struct PointingRecognizer {
     world_from_person: Isometry3<f64>,
 }
 
-/// Features of one frame: right elbow and wrist (world, m).
+/// Features of one frame: right elbow and hand ([`HandPoint`]; world, m).
 pub type Features = [f64; 6];
 
 impl PointingRecognizer {
@@ -259,11 +287,11 @@ impl PointingRecognizer {
                 for _ in 0..params.train_repetitions {
                     let rec = generator.record(Action::Pointing, [u, v], item_seed(seed, k))?;
                     k += 1;
-                    let elbow = rec.marker_track("r_elbow")?;
-                    let wrist = rec.marker_track("r_wrist")?;
+                    let elbow = point_track(generator, &rec, "r_elbow")?;
+                    let hand = point_track(generator, &rec, params.hand.point_name())?;
                     let features: Vec<Features> = elbow
                         .iter()
-                        .zip(&wrist)
+                        .zip(&hand)
                         .map(|(e, w)| features(&(world_from_person * e), &(world_from_person * w)))
                         .collect();
                     let rest = (rec.hold_s[0] * rec.rate_hz).round() as usize;
@@ -279,7 +307,10 @@ impl PointingRecognizer {
             item_seed(seed, u64::MAX - 1),
         )?;
         let m = generator.model();
-        let (elbow, wrist) = (m.point_index("r_elbow")?, m.point_index("r_wrist")?);
+        let (elbow, hand) = (
+            m.point_index("r_elbow")?,
+            m.point_index(params.hand.point_name())?,
+        );
         let mut state = m.new_state();
         let positions = idle_scene
             .configurations
@@ -288,7 +319,7 @@ impl PointingRecognizer {
                 m.forward(q, &mut state)?;
                 Ok(features(
                     &m.point_position(&state, elbow)?,
-                    &m.point_position(&state, wrist)?,
+                    &m.point_position(&state, hand)?,
                 ))
             })
             .collect::<Result<Vec<Features>>>()?;
@@ -366,7 +397,7 @@ impl PointingRecognizer {
 
     /// Trains on the `tracked` frames of a `training` scene (e.g.
     /// [`PointingRecognizer::training_scene`]): the PHMM's windows are cut from the
-    /// tracked elbow and wrist at each movement's truth rest frame (its cell is the
+    /// tracked elbow and hand at each movement's truth rest frame (its cell is the
     /// raster position nearest its table parameter), and the idle model is fitted to
     /// the tracked idle frames after the first two seconds (the tracker starts from its
     /// prior). The tracker's systematic errors (e.g. of the wrist, whose flexion its
@@ -392,7 +423,10 @@ impl PointingRecognizer {
                 reason: "must be one per frame of the training scene",
             });
         }
-        let features: Vec<Features> = tracked.iter().map(tracked_features).collect();
+        let features: Vec<Features> = tracked
+            .iter()
+            .map(|f| tracked_features(f, params.hand))
+            .collect();
         check_finite(&features)?;
         let n = params.raster;
         let mut groups: Vec<Vec<Vec<Features>>> = vec![Vec::new(); n * n];
@@ -676,6 +710,33 @@ impl Detector {
     }
 }
 
+/// The track of point `name` (person frame, m) in a recording of `generator`: its
+/// marker's (noisy) track where the recording has that marker, else the point of the
+/// generator's model along the recording's noise-free configurations (the palm, in the
+/// layout with knuckle markers).
+///
+/// # Errors
+/// A point the model does not have; kinematics errors.
+pub fn point_track(
+    generator: &Generator,
+    rec: &phmm::dataset::Recording,
+    name: &str,
+) -> Result<Vec<Point3<f64>>> {
+    if rec.marker_names.iter().any(|n| n == name) {
+        return Ok(rec.marker_track(name)?);
+    }
+    let m = generator.model();
+    let point = m.point_index(name)?;
+    let mut state = m.new_state();
+    rec.joints
+        .samples()
+        .map(|q| {
+            m.forward(q, &mut state)?;
+            Ok(m.point_position(&state, point)?)
+        })
+        .collect()
+}
+
 /// Idle time between the movements of [`PointingRecognizer::train_tracked`]'s
 /// training scene (s).
 const TRAINING_IDLE_S: f64 = 1.2;
@@ -686,11 +747,11 @@ fn raster_index(x: f64, n: usize) -> usize {
     ((x * last as f64).round().clamp(0.0, last as f64)) as usize
 }
 
-/// Dimension of the models' observations: elbow, wrist and the wrist's displacement
+/// Dimension of the models' observations: elbow, hand and the hand's displacement
 /// over [`RecognizerParams::lag`] frames.
 const DIM: usize = 9;
 
-/// The models' observation sequence of `positions` (elbow and wrist per frame): one
+/// The models' observation sequence of `positions` (elbow and hand per frame): one
 /// `DIM`-vector per frame after the first `lag`.
 fn sequence(positions: &[Features], params: &RecognizerParams) -> Vec<f64> {
     let (lag, gain) = (params.lag, params.displacement_gain);
@@ -725,7 +786,7 @@ fn idle_runs<'a>(scene: &Scene, positions: &'a [Features], from: usize) -> Vec<&
 fn check_finite(frames: &[Features]) -> Result<()> {
     match frames.iter().flatten().find(|v| !v.is_finite()) {
         Some(&value) => Err(Error::InvalidParameter {
-            name: "tracked elbow/wrist coordinate",
+            name: "tracked elbow/hand coordinate",
             value,
             reason: "must be finite",
         }),
@@ -734,19 +795,17 @@ fn check_finite(frames: &[Features]) -> Result<()> {
 }
 
 /// The features of one frame.
-fn features(elbow: &Point3<f64>, wrist: &Point3<f64>) -> Features {
-    [elbow.x, elbow.y, elbow.z, wrist.x, wrist.y, wrist.z]
+fn features(elbow: &Point3<f64>, hand: &Point3<f64>) -> Features {
+    [elbow.x, elbow.y, elbow.z, hand.x, hand.y, hand.z]
 }
 
-/// The recogniser's features of one tracked frame: its tracked right elbow and wrist.
-///
-/// The tracked palm ([`TrackedFrame::palm`]) is closer to the truth in the holds (1–3
-/// cm median against the wrist's 7 cm, whose flexion the tracker's model locks), yet
-/// recognises no better: on the calibration scenes 4.4 cm mean position error against
-/// 4.2 cm with the wrist; with the true elbow and wrist or palm (a perfect tracker) 4.2
-/// and 4.1 cm (`docs/demo.md`).
-pub fn tracked_features(f: &TrackedFrame) -> Features {
-    features(&f.elbow, &f.wrist)
+/// The recogniser's features of one tracked frame: its tracked right elbow and `hand`
+/// point ([`TrackedFrame::wrist`] or [`TrackedFrame::palm`]).
+pub fn tracked_features(f: &TrackedFrame, hand: HandPoint) -> Features {
+    match hand {
+        HandPoint::Wrist => features(&f.elbow, &f.wrist),
+        HandPoint::Palm => features(&f.elbow, &f.palm),
+    }
 }
 
 /// The training window of a movement whose hand comes to rest at frame `rest` of

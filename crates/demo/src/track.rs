@@ -6,8 +6,9 @@
 //! in a cluttered room) and handed to [`mocap_pf::OnlineTracker`] — the image
 //! pipeline, the skin blobs and the particle filter of paper 04 on its 14-DOF model,
 //! with no initial pose: the filter starts spread over a prior around where a seated
-//! person is expected. The right elbow and wrist of the estimate (the model's
-//! `r_elbow` and `r_wrist` points) are the trajectories the recognition gets; the
+//! person is expected. The right elbow, wrist and palm of the estimate (the model's
+//! `r_elbow` and `r_wrist` points and its right-hand entity) are the trajectories the
+//! recognition gets (the elbow and one of the others, [`crate::HandPoint`]); the
 //! rendered configuration gives their truth, for the report only.
 
 use crate::error::{Error, Result};
@@ -99,8 +100,8 @@ pub struct Tracked {
 
 /// Renders and tracks `scene`, whose configurations are of `render_model` (the
 /// generator's). `on_frame(k, left, right, output, tracked)` sees every frame's images,
-/// tracker output and tracked elbow and wrist (e.g. to recognise online or to log
-/// them) before the next frame is rendered.
+/// tracker output and tracked arm (e.g. to recognise online or to log them) before the
+/// next frame is rendered.
 ///
 /// # Errors
 /// [`Error::Model`] if a model lacks the elbow and wrist points; component errors;

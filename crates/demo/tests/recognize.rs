@@ -18,10 +18,10 @@ fn recognizer() -> (Generator, PointingRecognizer) {
     (g, r)
 }
 
-/// A new movement between the raster positions, seen by motion capture (its markers):
-/// the window ending two frames into the hold recovers the pointed-at position to a
-/// few cm (measured: 3.6 cm mean over these four; paper 02: 2 cm on full movements of
-/// all seven markers).
+/// A new movement between the raster positions, seen by motion capture (its elbow and
+/// wrist markers, [`oac_demo::point_track`]): the window ending two frames into the
+/// hold recovers the pointed-at position to a few cm (measured: 3.6 cm mean over these
+/// four; 2.8 cm with the palm; paper 02: 2 cm on full movements of all seven markers).
 #[test]
 fn the_parameter_of_a_motion_capture_window_is_recovered() {
     let (g, r) = recognizer();
@@ -34,7 +34,7 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
         let rec = g.record(Action::Pointing, *uv, 1000 + i as u64).unwrap();
         let (e, wr) = (
             rec.marker_track("r_elbow").unwrap(),
-            rec.marker_track("r_wrist").unwrap(),
+            oac_demo::point_track(&g, &rec, r.params().hand.point_name()).unwrap(),
         );
         let end = (rec.hold_s[0] * rec.rate_hz).round() as usize + 2;
         let window: Vec<[f64; 6]> = (end + 1 - r.history()..=end)
@@ -192,7 +192,7 @@ fn bad_input_is_an_error() {
     }
 }
 
-/// On motion-capture data of a scene (the true elbow and wrist), every pointing
+/// On motion-capture data of a scene (the true elbow and hand), every pointing
 /// movement's peak log-likelihood ratio against the idle model exceeds every idle
 /// window's.
 #[test]
@@ -213,7 +213,7 @@ fn pointing_outscores_idling_on_motion_capture_data() {
     let m = g.model();
     let (pe, pw) = (
         m.point_index("r_elbow").unwrap(),
-        m.point_index("r_wrist").unwrap(),
+        m.point_index(r.params().hand.point_name()).unwrap(),
     );
     let mut state = m.new_state();
     let features: Vec<[f64; 6]> = scene
@@ -244,31 +244,28 @@ fn pointing_outscores_idling_on_motion_capture_data() {
     }
 }
 
-/// The true elbow and wrist of every frame of `scene` (as a perfect tracker would give).
+/// The true elbow, wrist and palm of every frame of `scene` (as a perfect tracker would
+/// give).
 fn perfect_tracking(g: &Generator, scene: &oac_demo::Scene) -> Vec<oac_demo::TrackedFrame> {
     let m = g.model();
-    let (pe, pw) = (
-        m.point_index("r_elbow").unwrap(),
-        m.point_index("r_wrist").unwrap(),
-    );
+    let point = |name: &str| m.point_index(name).unwrap();
+    let (pe, pw, pp) = (point("r_elbow"), point("r_wrist"), point("r_palm"));
     let mut state = m.new_state();
     scene
         .configurations
         .iter()
         .map(|q| {
             m.forward(q, &mut state).unwrap();
-            let (e, w) = (
-                m.point_position(&state, pe).unwrap(),
-                m.point_position(&state, pw).unwrap(),
-            );
+            let at = |i: usize| m.point_position(&state, i).unwrap();
+            let (e, w, p) = (at(pe), at(pw), at(pp));
             oac_demo::TrackedFrame {
                 elbow: e,
                 wrist: w,
                 true_elbow: e,
                 true_wrist: w,
-                palm: w,
-                palm_blob: Some(w),
-                true_palm: w,
+                palm: p,
+                palm_blob: Some(p),
+                true_palm: p,
             }
         })
         .collect()
@@ -298,7 +295,10 @@ fn training_on_tracked_frames_of_the_training_scene() {
         Err(Error::InvalidParameter { .. })
     ));
     let mut lost = frames.clone();
-    lost[200].wrist.y = f64::INFINITY;
+    match params.hand {
+        oac_demo::HandPoint::Wrist => lost[200].wrist.y = f64::INFINITY,
+        oac_demo::HandPoint::Palm => lost[200].palm.y = f64::INFINITY,
+    }
     assert!(matches!(
         PointingRecognizer::train_on_tracked(&g, &sp, &params, &training, &lost),
         Err(Error::InvalidParameter { .. })
@@ -311,10 +311,7 @@ fn training_on_tracked_frames_of_the_training_scene() {
     let truth = perfect_tracking(&g, &scene);
     let features: Vec<[f64; 6]> = truth
         .iter()
-        .map(|f| {
-            let (e, w) = (f.elbow, f.wrist);
-            [e.x, e.y, e.z, w.x, w.y, w.z]
-        })
+        .map(|f| oac_demo::tracked_features(f, params.hand))
         .collect();
     let scores = r.scores(&features).unwrap();
     assert!(scores[..r.params().warmup_frames]
@@ -329,4 +326,31 @@ fn training_on_tracked_frames_of_the_training_scene() {
     assert!(o.false_detections.is_empty());
     let err = o.position_err_mean_m().unwrap();
     assert!(err < 0.06, "position error {err} m");
+}
+
+/// The features of a tracked frame: the elbow, then the hand's point of choice.
+#[test]
+fn tracked_features_take_the_chosen_hand_point() {
+    use nalgebra::Point3;
+    use oac_demo::{tracked_features, HandPoint, TrackedFrame};
+    let p = |x: f64| Point3::new(x, x + 0.1, x + 0.2);
+    let f = TrackedFrame {
+        elbow: p(1.0),
+        wrist: p(2.0),
+        true_elbow: p(3.0),
+        true_wrist: p(4.0),
+        palm: p(5.0),
+        palm_blob: Some(p(6.0)),
+        true_palm: p(7.0),
+    };
+    assert_eq!(
+        tracked_features(&f, HandPoint::Wrist),
+        [1.0, 1.1, 1.2, 2.0, 2.1, 2.2]
+    );
+    assert_eq!(
+        tracked_features(&f, HandPoint::Palm),
+        [1.0, 1.1, 1.2, 5.0, 5.1, 5.2]
+    );
+    assert_eq!(HandPoint::Wrist.point_name(), "r_wrist");
+    assert_eq!(RecognizerParams::default().hand, HandPoint::Wrist);
 }
