@@ -492,7 +492,9 @@ pub struct TrackerParams {
     pub velocity_smoothing: f64,
     /// Relative tolerance of the merge area test: a blob is the merge of tracks whose
     /// areas sum to `A` when `|area - A| ≤ tol · A`; a track that was merged stays
-    /// merged while its detection's area exceeds `(1 + tol)` times its own. Default 0.35.
+    /// merged while its detection's area exceeds `(1 + tol)` times its own (and, alone
+    /// in it, while the detection's box contains its prediction; see [`BlobTracker`]).
+    /// Default 0.35.
     pub merge_area_tolerance: f64,
     /// Margin (px) added around a blob's bounding box in the merge containment test.
     /// Default 2 px.
