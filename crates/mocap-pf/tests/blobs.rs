@@ -814,18 +814,9 @@ fn silhouette_disparity_outside_the_search_range_is_none() {
 /// well at shifts 8–12, whose middle is the disparity of their centres (54.5 − 44.5).
 #[test]
 fn a_silhouette_inside_a_wider_one_gives_the_middle_of_the_tie() {
-    let rect = |x0: usize, x1: usize| {
-        let mut m = vec![0u8; 320 * 240];
-        for y in 30..40 {
-            for x in x0..=x1 {
-                m[y * 320 + x] = 1;
-            }
-        }
-        m
-    };
     let mut ex = BlobExtractor::new();
-    let (l, ll, lb, _) = one_blob(&mut ex, &rect(50, 59));
-    let (r, rl, rb, _) = one_blob(&mut ex, &rect(42, 47));
+    let (l, ll, lb, _) = one_blob(&mut ex, &rect_mask(50, 30, 59, 39));
+    let (r, rl, rb, _) = one_blob(&mut ex, &rect_mask(42, 30, 47, 39));
     let at = |radius: usize| {
         silhouette_disparity(&l, ll, lb, &r, rl, rb, 320, 240, 10.0, radius).unwrap()
     };
@@ -966,24 +957,24 @@ fn a_strip_seen_in_one_view_moves_the_centroids_depth_not_the_silhouettes() {
     );
 }
 
-#[test]
-fn without_a_rectified_rig_or_label_images_the_centroids_are_triangulated() {
-    let rig = verged_rig();
+/// The still person seen by `rig` for three frames, with the default settings.
+fn tracking_the_still_person(rig: StereoRig) -> StereoBlobTracker {
     let s = still_person();
-    let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
-    let mut st = StereoBlobTracker::new(rig.clone(), StereoBlobParams::default()).unwrap();
-    for _ in 0..3 {
-        st.update_masks(&l, &r, 320, 240).unwrap();
-    }
-    assert!(!st.pairs().is_empty());
-    assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_none()));
-    // On the rectified rig every measured pair of the same person has one.
-    let rig = rectified_rig();
     let (l, r) = (render(rig.left(), &s, &[]), render(rig.right(), &s, &[]));
     let mut st = StereoBlobTracker::new(rig, StereoBlobParams::default()).unwrap();
     for _ in 0..3 {
         st.update_masks(&l, &r, 320, 240).unwrap();
     }
+    st
+}
+
+#[test]
+fn without_a_rectified_rig_or_label_images_the_centroids_are_triangulated() {
+    let st = tracking_the_still_person(verged_rig());
+    assert!(!st.pairs().is_empty());
+    assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_none()));
+    // On the rectified rig every measured pair of the same person has one.
+    let mut st = tracking_the_still_person(rectified_rig());
     assert!(!st.pairs().is_empty());
     assert!(st.pairs().iter().all(|p| p.silhouette_disparity.is_some()));
     // Blobs without their label images (the extractors' are of the last masks).
