@@ -12,7 +12,8 @@
 //! `WINDOW`, `HOLD`, `FLOOR`, `STATES`, `DMAX`, `LAG`, `GAIN`, `SETTLE`, `REFRACTORY`,
 //! `WARMUP`, `TREPS`, `RASTER` and `PARTICLES` override the settings, and `MOCAP=1`
 //! trains on motion capture instead. `HAND=wrist|palm` chooses the hand's point
-//! ([`oac_demo::HandPoint`]). `FEAT=blob|true` feeds the recogniser (training and
+//! ([`oac_demo::HandPoint`]), `POS=best|report` the position rule
+//! ([`oac_demo::PositionRule`]). `FEAT=blob|true` feeds the recogniser (training and
 //! scenes) the palm's triangulated skin blob in place of the tracked palm (so with
 //! `HAND=palm` only), or the true elbow, wrist and palm in place of the tracked ones
 //! (what a perfect tracker would give). `DIAG=1` prints per detection the
@@ -50,6 +51,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     rp.warmup_frames = env("WARMUP").unwrap_or(rp.warmup_frames);
     rp.displacement_gain = env("GAIN").unwrap_or(rp.displacement_gain);
     rp.durations.1 = env("DMAX").unwrap_or(rp.durations.1);
+    match std::env::var("POS").as_deref() {
+        Ok("best") => rp.position = oac_demo::PositionRule::BestFrame,
+        Ok("report") => rp.position = oac_demo::PositionRule::FromBestToReport,
+        Ok(other) => return Err(format!("POS={other}: best or report").into()),
+        Err(_) => {}
+    }
     match std::env::var("HAND").as_deref() {
         Ok("wrist") => rp.hand = oac_demo::HandPoint::Wrist,
         Ok("palm") => rp.hand = oac_demo::HandPoint::Palm,

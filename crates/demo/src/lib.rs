@@ -16,7 +16,7 @@ pub use pipeline::{
 };
 pub use recognize::{
     point_track, tracked_features, Detection, Detector, Features, HandPoint, PointingRecognizer,
-    RecognizerParams, WindowScore,
+    PositionRule, RecognizerParams, WindowScore,
 };
 pub use robot::{example_movement, grasp_point, Reach, ReachLibrary, RobotParams};
 pub use scene::{generator_params, random_events, EventTruth, PointingEvent, Scene, SceneParams};

@@ -428,7 +428,7 @@ impl Demo {
                 })
             },
         )?;
-        if let Some(d) = detector.finish() {
+        if let Some(d) = detector.finish(recognizer) {
             // A run still open at the end: reported, but the scene ends before the robot
             // could move.
             detections.push(d);

@@ -34,8 +34,8 @@
 //! at every frame (phmm's two-stage maximisation of `ln P(X | λ^{uv})`); a frame counts
 //! as pointing when the log-likelihood ratio against the idle model, per window frame,
 //! exceeds [`RecognizerParams::threshold`]; [`Detector`] turns runs of such frames into
-//! reported detections, whose position is the recognised parameter of the run's most
-//! likely frame, mapped to the table.
+//! reported detections, whose position is the mean recognised parameter from the run's
+//! best frame to its report ([`PositionRule`]), mapped to the table.
 
 use crate::error::{Error, Result};
 use crate::scene::{random_events, PointingEvent, Scene, SceneParams};
@@ -68,6 +68,19 @@ impl HandPoint {
     }
 }
 
+/// Which frames of a run give a detection's position ([`Detector`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum PositionRule {
+    /// The recognised parameter of the run's best frame (the largest ratio).
+    BestFrame,
+    /// The mean recognised parameter over the frames from the run's best frame to the
+    /// report (those above the threshold). The ratio peaks while the hand still
+    /// moves (on scenes 11–25 mostly 1–7 frames before the training windows'
+    /// alignment: a window of the reach is the least like idling), and the parameter
+    /// recognised there lags the hand's arrival; the frames after it see the arrival.
+    FromBestToReport,
+}
+
 /// Settings of [`PointingRecognizer`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RecognizerParams {
@@ -84,6 +97,8 @@ pub struct RecognizerParams {
     pub hold_frames: usize,
     /// A detection is reported once the ratio has not improved for this many frames.
     pub settle_frames: usize,
+    /// The frames of a run that give its position.
+    pub position: PositionRule,
     /// No new detection opens for this many frames after a report.
     pub refractory_frames: usize,
     /// Recognition starts at this frame (the tracker converges from its prior
@@ -128,6 +143,7 @@ impl Default for RecognizerParams {
             hold_frames: 2,
             warmup_frames: 60,
             settle_frames: 3,
+            position: PositionRule::FromBestToReport,
             refractory_frames: 60,
             states: 4,
             durations: (2, 4),
@@ -221,13 +237,13 @@ pub struct Detection {
     pub last_frame: usize,
     /// Frame at which it was reported ([`Detector`]).
     pub report_frame: usize,
-    /// The most likely frame of the run.
+    /// The run's frame of the largest ratio.
     pub best_frame: usize,
-    /// Its recognised table parameter.
+    /// The recognised table parameter ([`RecognizerParams::position`]).
     pub table_uv: [f64; 2],
     /// The pointed-at table point (world, m).
     pub table_point: Point3<f64>,
-    /// Its log-likelihood ratio per frame (PHMM against the idle model).
+    /// The best frame's log-likelihood ratio per frame (PHMM against the idle model).
     pub log_ratio_per_frame: f64,
 }
 
@@ -613,22 +629,71 @@ impl PointingRecognizer {
             .enumerate()
             .filter_map(|(t, s)| detector.push(self, t, s.as_ref()))
             .collect();
-        out.extend(detector.finish());
+        out.extend(detector.finish(self));
         out
     }
 }
 
 /// The online run logic. A frame whose window's log-likelihood ratio per frame exceeds
-/// [`RecognizerParams::threshold`] opens a run; the run's most likely frame so far gives
-/// the position. The detection is reported when the ratio has not risen above the
-/// run's best for [`RecognizerParams::settle_frames`] frames, or the run ends, whichever
-/// comes first (the robot need not wait for the person to lower the arm). For
+/// [`RecognizerParams::threshold`] opens a run. The detection is reported when the
+/// ratio has not risen above the run's best for [`RecognizerParams::settle_frames`]
+/// frames, or the run ends, whichever comes first (the robot need not wait for the
+/// person to lower the arm); its position follows [`RecognizerParams::position`]. For
 /// [`RecognizerParams::refractory_frames`] after a report no new run opens: the hold
 /// and the return of the same movement can still exceed the threshold.
 #[derive(Debug, Clone, Default)]
 pub struct Detector {
-    open: Option<(Detection, usize)>,
+    open: Option<OpenRun>,
     quiet_until: usize,
+}
+
+/// A run not yet reported.
+#[derive(Debug, Clone, Copy)]
+struct OpenRun {
+    /// The detection so far; its position is the best frame's.
+    detection: Detection,
+    /// Frames above the threshold since the best.
+    since_best: usize,
+    /// Sum of the recognised parameters from the best frame on, and their number.
+    uv_sum: [f64; 2],
+    uv_frames: usize,
+}
+
+impl OpenRun {
+    fn new(
+        t: usize,
+        r: &Recognition,
+        log_ratio_per_frame: f64,
+        recognizer: &PointingRecognizer,
+    ) -> Self {
+        Self {
+            detection: Detection {
+                first_frame: t,
+                last_frame: t,
+                best_frame: t,
+                report_frame: t,
+                table_uv: [r.u, r.v],
+                table_point: recognizer.table_point(r.u, r.v),
+                log_ratio_per_frame,
+            },
+            since_best: 0,
+            uv_sum: [r.u, r.v],
+            uv_frames: 1,
+        }
+    }
+
+    /// The detection as reported at frame `t`.
+    fn report(mut self, t: usize, recognizer: &PointingRecognizer) -> Detection {
+        let d = &mut self.detection;
+        d.report_frame = t;
+        if recognizer.params.position == PositionRule::FromBestToReport {
+            let n = self.uv_frames.max(1) as f64;
+            let [u, v] = [self.uv_sum[0] / n, self.uv_sum[1] / n];
+            d.table_uv = [u, v];
+            d.table_point = recognizer.table_point(u, v);
+        }
+        self.detection
+    }
 }
 
 impl Detector {
@@ -644,27 +709,22 @@ impl Detector {
         let above = score
             .map(|s| (s.recognition, s.log_ratio_per_frame(p.window)))
             .filter(|(_, lr)| *lr > p.threshold);
-        let report = |d: &mut Detection, quiet: &mut usize| {
-            d.report_frame = t;
-            *quiet = t + p.refractory_frames;
-            Some(*d)
-        };
         match (above, self.open.as_mut()) {
-            (Some((r, lr)), Some((d, since_best))) => {
-                d.last_frame = t;
-                if lr > d.log_ratio_per_frame {
-                    d.best_frame = t;
-                    d.table_uv = [r.u, r.v];
-                    d.table_point = recognizer.table_point(r.u, r.v);
-                    d.log_ratio_per_frame = lr;
-                    *since_best = 0;
+            (Some((r, lr)), Some(run)) => {
+                run.detection.last_frame = t;
+                if lr > run.detection.log_ratio_per_frame {
+                    let first_frame = run.detection.first_frame;
+                    *run = OpenRun::new(t, &r, lr, recognizer);
+                    run.detection.first_frame = first_frame;
                     None
                 } else {
-                    *since_best += 1;
-                    if *since_best >= p.settle_frames {
-                        let out = report(d, &mut self.quiet_until);
-                        self.open = None;
-                        out
+                    run.since_best += 1;
+                    run.uv_sum[0] += r.u;
+                    run.uv_sum[1] += r.v;
+                    run.uv_frames += 1;
+                    if run.since_best >= p.settle_frames {
+                        self.quiet_until = t + p.refractory_frames;
+                        self.open.take().map(|run| run.report(t, recognizer))
                     } else {
                         None
                     }
@@ -672,35 +732,24 @@ impl Detector {
             }
             (Some((r, lr)), None) => {
                 if t >= self.quiet_until {
-                    self.open = Some((
-                        Detection {
-                            first_frame: t,
-                            last_frame: t,
-                            best_frame: t,
-                            report_frame: t,
-                            table_uv: [r.u, r.v],
-                            table_point: recognizer.table_point(r.u, r.v),
-                            log_ratio_per_frame: lr,
-                        },
-                        0,
-                    ));
+                    self.open = Some(OpenRun::new(t, &r, lr, recognizer));
                 }
                 None
             }
-            (None, Some((d, _))) => {
-                let out = report(d, &mut self.quiet_until);
-                self.open = None;
-                out
+            (None, Some(_)) => {
+                self.quiet_until = t + p.refractory_frames;
+                self.open.take().map(|run| run.report(t, recognizer))
             }
             (None, None) => None,
         }
     }
 
-    /// The run still open at the end of the input, if any (reported at its last frame).
-    pub fn finish(self) -> Option<Detection> {
-        self.open.map(|(mut d, _)| {
-            d.report_frame = d.last_frame;
-            d
+    /// The run still open at the end of the input, if any (reported at its last
+    /// frame).
+    pub fn finish(self, recognizer: &PointingRecognizer) -> Option<Detection> {
+        self.open.map(|run| {
+            let last = run.detection.last_frame;
+            run.report(last, recognizer)
         })
     }
 

@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used)]
 
 use oac_demo::{
-    generator_params, Detection, Detector, Error, PointingRecognizer, RecognizerParams,
-    SceneParams, WindowScore,
+    generator_params, Detection, Detector, Error, PointingRecognizer, PositionRule,
+    RecognizerParams, SceneParams, WindowScore,
 };
 use phmm::dataset::{Action, Generator};
 use phmm::recognize::Recognition;
@@ -66,7 +66,7 @@ fn the_parameter_of_a_motion_capture_window_is_recovered() {
 
 #[test]
 fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
-    let (_, r) = recognizer();
+    let (g, r) = recognizer();
     let p = *r.params();
     let w = p.window as f64;
     let at = |ratio_per_frame: f64, u: f64| {
@@ -110,8 +110,11 @@ fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
         (d[0].first_frame, d[0].best_frame, d[0].report_frame),
         (2, 3, 6)
     );
-    assert!((d[0].table_uv[0] - 0.3).abs() < 1e-12);
-    assert!((d[0].table_point - r.table_point(0.3, 0.5)).norm() < 1e-12);
+    // The position: the mean parameter from the best frame (3) to the report (6).
+    assert_eq!(p.position, PositionRule::FromBestToReport);
+    let u = (0.3 + 0.4 + 0.4 + 0.4) / 4.0;
+    assert!((d[0].table_uv[0] - u).abs() < 1e-12, "{:?}", d[0].table_uv);
+    assert!((d[0].table_point - r.table_point(u, 0.5)).norm() < 1e-12);
     assert_eq!(
         (d[1].first_frame, d[1].best_frame, d[1].report_frame),
         (70, 71, 72)
@@ -129,6 +132,30 @@ fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
     assert_eq!(online.len(), 2);
     assert_eq!((online[0].0, online[1].0), (6, 72));
     assert_eq!(online[0].1, d[0]);
+    // The best frame's parameter alone, with the same run logic.
+    let best_only = PointingRecognizer::train(
+        &g,
+        &SceneParams::default(),
+        &RecognizerParams {
+            position: PositionRule::BestFrame,
+            ..p
+        },
+        5,
+    )
+    .unwrap();
+    let b = best_only.detect(&scores);
+    let frames = |d: &[Detection]| -> Vec<(usize, usize, usize)> {
+        d.iter()
+            .map(|d| (d.first_frame, d.best_frame, d.report_frame))
+            .collect()
+    };
+    assert_eq!(frames(&b), frames(&d));
+    assert!(
+        (b[0].table_uv[0] - 0.3).abs() < 1e-12,
+        "{:?}",
+        b[0].table_uv
+    );
+    assert!((b[1].table_uv[0] - 0.7).abs() < 1e-12);
 }
 
 #[test]
