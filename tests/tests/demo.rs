@@ -19,8 +19,9 @@ fn a_person_points_and_the_robot_reaches_there() {
     };
     // Three rounds of the 3 × 3 raster instead of six (the test's time). With two, one
     // movement of this scene was reported 12 frames before the hand came to rest, 15 cm
-    // off (on the calibration scenes 11–25: 5.4 cm mean and a false detection with two
-    // rounds, 4.6 cm with three, 4.3 cm with six).
+    // off (on the calibration scenes 11–25, with the best frame's position: 5.4 cm mean
+    // and a false detection with two rounds, 4.6 cm with three, 4.3 cm with six; with
+    // the position from the best frame to the report: 3.9 cm with three or six).
     config.recognizer.train_repetitions = 3;
     let demo = Demo::train(&config).unwrap();
     let events = [
@@ -52,8 +53,9 @@ fn a_person_points_and_the_robot_reaches_there() {
     assert!(o.false_detections.is_empty(), "{:?}", run.detections);
     assert_eq!(reported.len(), 2);
     // The position from tracked data: within 10 cm (the region is 80 × 30 cm; the full
-    // run, with twice the training data, reaches 5.1 cm mean over six events; measured
-    // here: 5.1 and 11.7 cm, the second reported 4 frames before the hand came to rest).
+    // run, with twice the training data, reaches 5.0 cm mean over six events; measured
+    // here: 5.8 and 9.2 cm, the second reported 4 frames before the hand came to rest;
+    // 5.1 and 11.7 cm with the best frame's position alone).
     let err = o.position_err_mean_m().unwrap();
     assert!(err < 0.10, "position error {err} m: {o:?}");
     // Reported around the hand's coming to rest, well before the arm is lowered.

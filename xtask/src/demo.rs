@@ -231,7 +231,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "recognizer": config.recognizer,
         "training_seed": config.training_seed,
         "training_movements": 9 * config.recognizer.train_repetitions,
-        "calibration_scenes": "seeds 11-15 (examples/calibrate.rs: the settings), 11-25 (checked after mocap-pf's fixes); validation 36-45; not the test scene",
+        "calibration_scenes": "seeds 11-15 (examples/calibrate.rs: the settings), 11-25 (checked after mocap-pf's fixes; the position rule chosen there); validation 36-45, then 46-55 (for the position rule); not the test scene",
         "robot_examples": demo.library().len(),
         "train_s": train_s,
         "mcap": mcap.strip_prefix(&ctx.root).unwrap_or(&mcap).display().to_string(),
@@ -239,7 +239,7 @@ pub fn eval(ctx: &EvalContext) -> Result<Report> {
         "threads": rayon::current_num_threads(),
     });
     let notes = vec![
-        "Nothing downstream of the cameras sees the truth: the person is tracked from the rendered images, the PHMM is trained on a tracked training scene of its own seed, and the threshold and the detector's timing were chosen on five further training scenes (seeds 11-15).".into(),
+        "Nothing downstream of the cameras sees the truth: the person is tracked from the rendered images, the PHMM is trained on a tracked training scene of its own seed, the threshold and the detector's timing were chosen on five further training scenes (seeds 11-15), its position rule on fifteen (seeds 11-25).".into(),
         "pipeline_fps counts tracking, recognition and the robot's planning, not the rendering (the cameras' part); rendering_fps is given apart.".into(),
         "The robot's final distance is that of the synthesised movement's last palm position (forward kinematics) from the recovered position's grasp point.".into(),
         "Pointing at table positions next to the resting hand (small u, large v) moves the wrist by only about 5 cm; those movements score lowest (ratio 6-15 per frame on the calibration scenes 11-25, the other movements 20-190; idle windows up to 2.3).".into(),

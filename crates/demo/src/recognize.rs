@@ -124,7 +124,8 @@ impl Default for RecognizerParams {
     /// the reach) ending 2 frames into the hold; the wrist's displacement over 4 frames
     /// with gain 4; 4 states staying 2–4 frames; 6 recordings per raster position; σ
     /// floor 3 cm; recognition from frame 60 (2.4 s); reports 3 frames after the run's
-    /// best, then 60 frames (2.4 s) without new detections; threshold 4 per frame.
+    /// best, at the mean parameter of those frames, then 60 frames (2.4 s) without new
+    /// detections; threshold 4 per frame.
     ///
     /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
     /// scenes of four random events each (seeds 11–15; `cargo run --release -p
@@ -133,7 +134,9 @@ impl Default for RecognizerParams {
     /// and the movements' smallest peak there (2.7 and 5.2 at the time). After
     /// mocap-pf's later fixes, over the sixty events of scenes 11–25, idle windows
     /// reach 2.3 and the movements peak at 6.3 and more. A shorter refractory time lets
-    /// the return of the arm (no model of its own yet) exceed the threshold.
+    /// the return of the arm (no model of its own yet) exceed the threshold. The
+    /// position rule was chosen on scenes 11–25 (4.3 → 3.9 cm against the best frame's
+    /// parameter alone) and checked on scenes 46–55 (3.9 cm, the best frame's 4.4).
     fn default() -> Self {
         Self {
             hand: HandPoint::Wrist,
