@@ -53,7 +53,7 @@ fn a_person_points_and_the_robot_reaches_there() {
     assert!(o.false_detections.is_empty(), "{:?}", run.detections);
     assert_eq!(reported.len(), 2);
     // The position from tracked data: within 10 cm (the region is 80 × 30 cm; the full
-    // run, with twice the training data, reaches 5.0 cm mean over six events; measured
+    // run, with twice the training data, reaches 4.97 cm mean over six events; measured
     // here: 5.8 and 9.2 cm, the second reported 4 frames before the hand came to rest;
     // 5.1 and 11.7 cm with the best frame's position alone).
     let err = o.position_err_mean_m().unwrap();

@@ -17,11 +17,13 @@
 //! scenes) the palm's triangulated skin blob in place of the tracked palm (so with
 //! `HAND=palm` only), or the true elbow, wrist and palm in place of the tracked ones
 //! (what a perfect tracker would give). `DIAG=1` prints per detection the
-//! log-likelihood at the true and the recovered parameter and the maximum of a 41 × 41
-//! scan, and the recognised parameter frame by frame around the hold. `POSWIN=w`
+//! log-likelihood at the true parameter, at the one found at the best frame and the
+//! maximum of a 41 × 41 scan, the reported parameter, and the recognised parameter
+//! frame by frame around the hold. `POSWIN=w`
 //! (with `POSDMAX`, `POSSTATES`) also trains a second PHMM on `w`-frame windows and
-//! prints the position error it gives at each detection's best frame. Delete the
-//! cache when the tracker changes: its files are keyed by scene and particles only.
+//! prints the position error it gives at each detection's best frame (whatever
+//! `POS`). Delete the cache when the tracker changes: its files are keyed by scene and
+//! particles only.
 
 use oac_demo::{
     generator_params, random_events, track_scene, PointingRecognizer, RecognizerParams, Scene,
@@ -244,7 +246,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let w = &features[d.best_frame + 1 - h..=d.best_frame];
                 let [tu, tv] = e.truth.table_uv;
                 let at_truth = recognizer.log_likelihood_at(w, tu, tv)?;
-                let at_found = recognizer.log_likelihood_at(w, d.table_uv[0], d.table_uv[1])?;
+                // The search's result at the best frame (the reported position is the
+                // mean from there to the report, `PositionRule`).
+                let found = scores[d.best_frame]
+                    .map(|s| s.recognition)
+                    .ok_or("a detection's best frame has a score")?;
+                let at_found = recognizer.log_likelihood_at(w, found.u, found.v)?;
                 let mut scan = (f64::NEG_INFINITY, 0.0, 0.0);
                 for a in 0..=40 {
                     for b in 0..=40 {
@@ -274,8 +281,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     line.join(" ")
                 );
                 println!(
-                    "    truth ({tu:.2},{tv:.2}) ll {at_truth:.1}; found ({:.2},{:.2}) ll {at_found:.1}; scan max ({:.2},{:.2}) ll {:.1}",
-                    d.table_uv[0], d.table_uv[1], scan.1, scan.2, scan.0
+                    "    truth ({tu:.2},{tv:.2}) ll {at_truth:.1}; found at the best frame ({:.2},{:.2}) ll {at_found:.1}; scan max ({:.2},{:.2}) ll {:.1}; reported ({:.2},{:.2})",
+                    found.u, found.v, scan.1, scan.2, scan.0, d.table_uv[0], d.table_uv[1]
                 );
             }
         }

@@ -69,15 +69,18 @@ impl HandPoint {
 }
 
 /// Which frames of a run give a detection's position ([`Detector`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum PositionRule {
     /// The recognised parameter of the run's best frame (the largest ratio).
     BestFrame,
     /// The mean recognised parameter over the frames from the run's best frame to the
-    /// report (those above the threshold). The ratio peaks while the hand still
-    /// moves (on scenes 11–25 mostly 1–7 frames before the training windows'
-    /// alignment: a window of the reach is the least like idling), and the parameter
-    /// recognised there lags the hand's arrival; the frames after it see the arrival.
+    /// report that are above the threshold (a run that ends by falling below it is
+    /// reported at that frame, which does not count); the default. The ratio peaks
+    /// while the hand still moves (on scenes 11–25 mostly 1–7 frames before the
+    /// training windows' alignment: a window of the reach is the least like idling),
+    /// and the parameter recognised there lags the hand's arrival; the frames after it
+    /// see the arrival.
+    #[default]
     FromBestToReport,
 }
 
@@ -95,9 +98,12 @@ pub struct RecognizerParams {
     pub displacement_gain: f64,
     /// The training windows end this many frames after the hand comes to rest.
     pub hold_frames: usize,
-    /// A detection is reported once the ratio has not improved for this many frames.
+    /// A detection is reported once the ratio has not improved for this many frames
+    /// (0 acts as 1: the first frame that does not improve reports).
     pub settle_frames: usize,
-    /// The frames of a run that give its position.
+    /// The frames of a run that give its position (settings saved before this field
+    /// existed load with its default).
+    #[serde(default)]
     pub position: PositionRule,
     /// No new detection opens for this many frames after a report.
     pub refractory_frames: usize,
@@ -124,8 +130,8 @@ impl Default for RecognizerParams {
     /// the reach) ending 2 frames into the hold; the wrist's displacement over 4 frames
     /// with gain 4; 4 states staying 2–4 frames; 6 recordings per raster position; σ
     /// floor 3 cm; recognition from frame 60 (2.4 s); reports 3 frames after the run's
-    /// best, at the mean parameter of those frames, then 60 frames (2.4 s) without new
-    /// detections; threshold 4 per frame.
+    /// best, at the mean parameter from the best frame to the report, then 60 frames
+    /// (2.4 s) without new detections; threshold 4 per frame.
     ///
     /// Chosen with [`PointingRecognizer::train_tracked`] (seed 5) on five training
     /// scenes of four random events each (seeds 11–15; `cargo run --release -p
@@ -657,8 +663,9 @@ struct OpenRun {
     detection: Detection,
     /// Frames above the threshold since the best.
     since_best: usize,
-    /// Sum of the recognised parameters from the best frame on, and their number.
+    /// Sum of the recognised parameters from the best frame on (above the threshold).
     uv_sum: [f64; 2],
+    /// Their number.
     uv_frames: usize,
 }
 
@@ -726,7 +733,7 @@ impl Detector {
                     run.uv_sum[1] += r.v;
                     run.uv_frames += 1;
                     if run.since_best >= p.settle_frames {
-                        self.quiet_until = t + p.refractory_frames;
+                        self.quiet_until = t.saturating_add(p.refractory_frames);
                         self.open.take().map(|run| run.report(t, recognizer))
                     } else {
                         None
@@ -740,7 +747,7 @@ impl Detector {
                 None
             }
             (None, Some(_)) => {
-                self.quiet_until = t + p.refractory_frames;
+                self.quiet_until = t.saturating_add(p.refractory_frames);
                 self.open.take().map(|run| run.report(t, recognizer))
             }
             (None, None) => None,

@@ -97,13 +97,13 @@ fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
     scores.extend([at(t - 1.0, 0.9), at(t - 1.0, 0.9), at(t + 9.0, 0.9)]);
     // Below until the refractory time (66) has passed; a short run at 70–71 ends at 72
     // before it settles; one at 100 falls in the next refractory time (until 132), one
-    // at 140 is still open at the end.
+    // at 140–141 is still open at the end.
     scores.resize(70, at(t - 1.0, 0.5));
     scores.extend([at(t + 1.0, 0.6), at(t + 2.0, 0.7), at(t - 1.0, 0.7)]);
     scores.resize(100, at(t - 1.0, 0.5));
     scores.push(at(t + 1.0, 0.8));
     scores.resize(140, at(t - 1.0, 0.5));
-    scores.push(at(t + 1.0, 0.8));
+    scores.extend([at(t + 1.0, 0.8), at(t + 0.5, 0.6)]);
     let d = r.detect(&scores);
     assert_eq!(d.len(), 3, "{d:?}");
     assert_eq!(
@@ -120,7 +120,15 @@ fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
         (70, 71, 72)
     );
     assert!((d[1].table_uv[0] - 0.7).abs() < 1e-12);
-    assert_eq!((d[2].first_frame, d[2].report_frame), (140, 140));
+    assert_eq!(
+        (d[2].first_frame, d[2].best_frame, d[2].report_frame),
+        (140, 140, 141)
+    );
+    assert!(
+        (d[2].table_uv[0] - 0.7).abs() < 1e-12,
+        "{:?}",
+        d[2].table_uv
+    );
     // Frame by frame, the same reports at the same frames.
     let mut detector = Detector::default();
     let online: Vec<(usize, Detection)> = scores
@@ -156,6 +164,7 @@ fn detections_are_reported_when_the_ratio_settles_then_the_detector_rests() {
         b[0].table_uv
     );
     assert!((b[1].table_uv[0] - 0.7).abs() < 1e-12);
+    assert!((b[2].table_uv[0] - 0.8).abs() < 1e-12);
 }
 
 #[test]
