@@ -663,10 +663,9 @@ struct OpenRun {
     detection: Detection,
     /// Frames above the threshold since the best.
     since_best: usize,
-    /// Sum of the recognised parameters from the best frame on (above the threshold).
+    /// Sum of the recognised parameters from the best frame on (above the threshold):
+    /// `since_best + 1` frames.
     uv_sum: [f64; 2],
-    /// Their number.
-    uv_frames: usize,
 }
 
 impl OpenRun {
@@ -688,7 +687,6 @@ impl OpenRun {
             },
             since_best: 0,
             uv_sum: [r.u, r.v],
-            uv_frames: 1,
         }
     }
 
@@ -697,7 +695,7 @@ impl OpenRun {
         let d = &mut self.detection;
         d.report_frame = t;
         if recognizer.params.position == PositionRule::FromBestToReport {
-            let n = self.uv_frames.max(1) as f64;
+            let n = (self.since_best + 1) as f64;
             let [u, v] = [self.uv_sum[0] / n, self.uv_sum[1] / n];
             d.table_uv = [u, v];
             d.table_point = recognizer.table_point(u, v);
@@ -731,7 +729,6 @@ impl Detector {
                     run.since_best += 1;
                     run.uv_sum[0] += r.u;
                     run.uv_sum[1] += r.v;
-                    run.uv_frames += 1;
                     if run.since_best >= p.settle_frames {
                         self.quiet_until = t.saturating_add(p.refractory_frames);
                         self.open.take().map(|run| run.report(t, recognizer))
